@@ -7,6 +7,7 @@ This package imports only numpy and scipy (numba, when present, compiles its sca
 """
 
 from .beam import CantileverBeam
+from .frequencies import MAX_MODES
 from .errors import (
     BeamPropertyError,
     CertificationError,
@@ -17,6 +18,7 @@ from .errors import (
 
 __all__ = [
     "CantileverBeam",
+    "MAX_MODES",
     "ModalError",
     "BeamPropertyError",
     "FrequencyRequestError",

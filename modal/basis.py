@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg
 
 from .errors import FrequencyRequestError, StationError
-from .frequencies import Spectrum, validate_count
+from .frequencies import Spectrum, validate_request_count
 from .shapes import ModeCoefficients, evaluate, stable_coefficients
 
 __all__ = ["ModalBasis", "Resultants", "NORMALIZATIONS", "mode_sign_convention", "gauss_legendre"]
@@ -116,7 +116,7 @@ class ModalBasis:
     @classmethod
     def from_beam(cls, beam, n: int, normalization: str = "mass", quadrature_order: int | None = None):
         """The first ``n`` modes of ``beam``, normalised as asked (module docstring)."""
-        n = validate_count(n, "n")
+        n = validate_request_count(n, "n")
         if normalization not in NORMALIZATIONS:
             raise FrequencyRequestError(f"normalization must be one of {NORMALIZATIONS}, got {normalization!r}")
         spectrum = beam.natural_frequencies(n)

@@ -32,9 +32,17 @@ from .errors import CertificationError, FrequencyRequestError
 from .roots import beam_constants
 from .stiffness import count_below, elements_for
 
-__all__ = ["Spectrum", "natural_frequencies"]
+__all__ = ["Spectrum", "natural_frequencies", "MAX_MODES"]
 
 _EPS = np.finfo(float).eps
+
+#: The largest number of natural frequencies (or modes) one request may ask for, by ``n`` or implied by
+#: ``omega_max`` (its Wittrick-Williams count). The cost of a request grows with n (the bracketing grid, the
+#: count's element model and the quadrature of the modal basis all grow with the highest frequency), and
+#: beyond this the modes would also be of no use to the analyses built on them (a flutter model takes a few
+#: tens of modes, a finite-element convergence study a few hundred): the limit keeps every allowed request to
+#: seconds, and a mistyped count from running for minutes. See docs/methods.md.
+MAX_MODES = 1000
 
 
 @dataclass(frozen=True)
@@ -253,13 +261,24 @@ def validate_count(n, name: str = "n") -> int:
     return n_int
 
 
+def validate_request_count(n, name: str = "n") -> int:
+    """``n`` as an int if it is a whole number in ``1..MAX_MODES``, else :class:`FrequencyRequestError`."""
+    n_int = validate_count(n, name)
+    if n_int > MAX_MODES:
+        raise FrequencyRequestError(
+            f"{name} = {n_int} natural frequencies/modes is more than the maximum of one request, "
+            f"modal.MAX_MODES = {MAX_MODES}; ask for at most {MAX_MODES}"
+        )
+    return n_int
+
+
 def _validate_request(n, omega_max):
     if (n is None) == (omega_max is None):
         raise FrequencyRequestError(
             f"give exactly one of n (number of frequencies) or omega_max [rad/s]; got n={n!r}, omega_max={omega_max!r}"
         )
     if n is not None:
-        return validate_count(n, "n"), None
+        return validate_request_count(n, "n"), None
     ok = isinstance(omega_max, (int, float, np.floating, np.integer)) and not isinstance(omega_max, (bool, np.bool_))
     w = float(omega_max) if ok else None
     if w is None or not math.isfinite(w) or w <= 0:

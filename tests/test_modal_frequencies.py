@@ -178,6 +178,24 @@ def test_bad_requests(kwargs, banerjee_wing):
     assert "\n" not in str(info.value)
 
 
+def test_more_than_max_modes_refused_at_once(banerjee_wing, monkeypatch):
+    """n > modal.MAX_MODES raises before any work: the root finder is never reached."""
+    import modal
+    import modal.frequencies as fr
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the request was not refused before the computation")
+
+    monkeypatch.setattr(fr, "_roots_in", no_work)
+    monkeypatch.setattr(fr, "_certify", no_work)
+    for call in (lambda n: banerjee_wing.natural_frequencies(n), banerjee_wing.modes):
+        with pytest.raises(FrequencyRequestError, match=f"MAX_MODES = {modal.MAX_MODES}") as info:
+            call(modal.MAX_MODES + 1)
+        assert "\n" not in str(info.value)
+        with pytest.raises(FrequencyRequestError, match="at most"):
+            call(10**8)
+
+
 def test_integer_like_n_accepted(banerjee_wing, wing_spectrum):
     np.testing.assert_allclose(banerjee_wing.natural_frequencies(np.int64(3)).omega, wing_spectrum.omega[:3], rtol=1e-14)
 
