@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import AeroInputError
 from .theodorsen import theodorsen
 
 __all__ = ["theodorsen_coefficients", "coefficient_parts", "coefficient_parts_k2", "GeneralisedAero", "section_loads"]
@@ -64,7 +65,7 @@ def _check_k(k, allow_zero=False):
     bad = ~np.isfinite(k) | ((k < 0) if allow_zero else (k <= 0))
     if np.any(bad):
         rule = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"reduced frequency k must be finite and {rule} [-], got {k[bad].ravel()[0]!r}")
+        raise AeroInputError(f"reduced frequency k must be finite and {rule} [-], got {float(k[bad].ravel()[0])!r}")
     return k
 
 
@@ -98,7 +99,8 @@ def section_loads(section, k, speed, h, alpha, C=None):
     """
     b, a, rho = section.semi_chord, section.elastic_axis, section.density
     if not (np.isfinite(speed) and speed > 0):
-        raise ValueError(f"speed must be finite and > 0 [m/s], got {speed!r}")
+        raise AeroInputError(f"speed must be finite and > 0 [m/s], got {float(speed)!r}")
+    k = _check_k(k)
     omega = k * speed / b
     Lh, La, Mh, Ma = theodorsen_coefficients(k, a, C)
     L = np.pi * rho * b**3 * omega**2 * (Lh * h / b + La * alpha)

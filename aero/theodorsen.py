@@ -33,6 +33,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.special import hankel2e, j0, j1, y0, y1
 
+from .errors import AeroInputError
+
 if TYPE_CHECKING:  # casadi is imported on first use of the CasADi form only
     import casadi
 
@@ -74,7 +76,7 @@ def theodorsen(k):
     k_arr = np.asarray(k, dtype=float)
     if np.any(~np.isfinite(k_arr)) or np.any(k_arr < 0):
         bad = k_arr[~(np.isfinite(k_arr) & (k_arr >= 0))].ravel()[0]
-        raise ValueError(f"reduced frequency k must be finite and >= 0 [-], got {bad!r}")
+        raise AeroInputError(f"reduced frequency k must be finite and >= 0 [-], got {float(bad)!r}")
     kk = np.atleast_1d(k_arr)
     out = np.empty(kk.shape, dtype=complex)
     low = (kk >= 1e-300) & (kk <= 1.0)
@@ -110,7 +112,8 @@ def theodorsen_jones(k):
     """R. T. Jones' two-lag approximation of C(k) [-] (module docstring); ``k`` [-] >= 0, array-like."""
     k = np.asarray(k, dtype=float)
     if np.any(~np.isfinite(k)) or np.any(k < 0):
-        raise ValueError(f"reduced frequency k must be finite and >= 0 [-], got {k!r}")
+        bad = k[~(np.isfinite(k) & (k >= 0))].ravel()[0]
+        raise AeroInputError(f"reduced frequency k must be finite and >= 0 [-], got {float(bad)!r}")
     return 1.0 - 0.165 * k / (k - 0.0455j) - 0.335 * k / (k - 0.3j)
 
 

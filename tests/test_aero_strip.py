@@ -24,7 +24,7 @@ from scipy.integrate import quad_vec
 from scipy.special import hankel2
 
 from aero.divergence import Divergence, DivergenceInputError, divergence_speed, static_aero_stiffness
-from aero.errors import AeroError
+from aero.errors import AeroError, AeroInputError
 from aero.section import Section
 from aero.strip import GeneralisedAero, section_loads
 from modal import CantileverBeam
@@ -408,6 +408,27 @@ def test_divergence_input_errors(goland_basis, goland_section):
             divergence_speed(ga, bad)
         assert isinstance(info.value, ValueError) and isinstance(info.value, AeroError)
         assert "\n" not in str(info.value) and "stiffness" in str(info.value)
+
+
+@pytest.mark.parametrize("k", [0.0, -0.1, np.nan, np.float64(np.inf), [0.2, -0.2]])
+def test_bad_reduced_frequency_is_an_aero_input_error(goland_basis, goland_section, k):
+    ga = GeneralisedAero.from_basis(goland_basis[4], goland_section)
+    for call in (lambda: ga.A(k), lambda: section_loads(goland_section, k, 100.0, 0.01, 0.0)):
+        with pytest.raises(AeroInputError, match=r"reduced frequency k must be finite and > 0 \[-\]") as info:
+            call()
+        assert "np." not in str(info.value) and "\n" not in str(info.value)
+    if np.all(np.isfinite(k) & (np.asarray(k) >= 0)):  # k = 0 is allowed for Q (the quasi-steady limit)
+        assert ga.Q(k).shape[-2:] == (4, 4)
+    else:
+        with pytest.raises(AeroInputError, match=r"finite and >= 0"):
+            ga.Q(k)
+
+
+@pytest.mark.parametrize("speed", [0.0, -50.0, np.float64(np.nan), np.inf])
+def test_bad_speed_of_section_loads_is_an_aero_input_error(goland_section, speed):
+    with pytest.raises(AeroInputError, match=r"speed must be finite and > 0 \[m/s\], got ") as info:
+        section_loads(goland_section, 0.3, speed, 0.01, 0.0)
+    assert "np." not in str(info.value)
 
 
 # ====================================================================== (e) a k-method sanity check

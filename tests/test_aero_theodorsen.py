@@ -18,6 +18,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from aero.errors import AeroInputError
 from aero.theodorsen import theodorsen, theodorsen_casadi, theodorsen_jones, theodorsen_sx
 
 # Theodorsen (1935), NACA Report 496, table of F and G (shared/REFERENCES.md "Theodorsen's function C(k)"),
@@ -134,8 +135,10 @@ def test_exact_vectorised_shapes():
 
 @pytest.mark.parametrize("bad", [-1e-3, -np.inf, np.inf, np.nan, [0.1, -0.1], [0.1, np.nan], [[1.0, np.inf]]])
 def test_exact_rejects_bad_input(bad):
-    with pytest.raises(ValueError):
+    # an AeroError (the CLI reports these in one line), and the value is shown as a plain float, not a numpy repr
+    with pytest.raises(AeroInputError, match=r"reduced frequency k must be finite and >= 0 \[-\], got ") as info:
         theodorsen(bad)
+    assert isinstance(info.value, ValueError) and "np." not in str(info.value) and "array" not in str(info.value)
 
 
 # ------------------------------------------------------------------------------------------ R. T. Jones
@@ -153,8 +156,9 @@ def test_jones_limits():
 
 @pytest.mark.parametrize("bad", [-1.0, np.nan, np.inf, [0.2, -0.2]])
 def test_jones_rejects_bad_input(bad):
-    with pytest.raises(ValueError):
+    with pytest.raises(AeroInputError, match=r"reduced frequency k must be finite and >= 0 \[-\], got ") as info:
         theodorsen_jones(bad)
+    assert "np." not in str(info.value) and "array" not in str(info.value)
 
 
 # ---------------------------------------------------------------------------------------------- CasADi
