@@ -300,6 +300,25 @@ def _bench(args) -> int:
     return 0
 
 
+def _studies(args) -> int:
+    from . import catalog
+    from .errors import StudyError
+
+    if args.name is None:
+        if args.output is not None:
+            raise StudyError(f"-o {args.output}: name the study or data set to copy out, e.g. "
+                             f"'aeromodal studies goland -o {args.output}' ('aeromodal studies' lists them)")
+        print(catalog.listing())
+        return 0
+    if args.output is None:
+        print(catalog.find(args.name).path.read_text(encoding="utf-8"), end="")
+        return 0
+    entry = catalog.find(args.name)
+    target = catalog.copy_out(args.name, args.output, force=args.force)
+    print(f"{entry.kind} {entry.name} written to {target}")
+    return 0
+
+
 class _OneLineParser(argparse.ArgumentParser):
     """argparse whose usage errors are one line on stderr with exit status 2, like every other error."""
 
@@ -375,6 +394,11 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--cases", type=int, help="number of cases (sweep; default 1000)")
     b.add_argument("--sizes", type=int, nargs="+", help="numbers of frequencies (frequency-equation)")
     b.set_defaults(func=_bench)
+    c = sub.add_parser("studies", parents=[common], help="list the bundled studies and data sets, or copy one out")
+    c.add_argument("name", nargs="?", help="a bundled study or data set (without NAME: list them)")
+    c.add_argument("-o", "--output", metavar="FILE", help="copy NAME to FILE (without -o: print it)")
+    c.add_argument("--force", action="store_true", help="overwrite an existing FILE")
+    c.set_defaults(func=_studies)
     return p
 
 

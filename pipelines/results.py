@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import platform
@@ -18,7 +19,7 @@ from .errors import PipelineError
 from .store import FORMAT, FORMAT_VERSION, new_group, put
 
 __all__ = ["RunRecord", "Results", "ModesRecord", "FlutterRecord", "CurvesRecord", "SensitivityRecord",
-           "ResultsFileError", "load", "input_digest", "package_version"]
+           "ResultsFileError", "load", "input_digest", "package_version", "code_digest", "code_files"]
 
 STATIONS = 101  # span stations of the stored mode shapes and resultants
 K_GRID = np.geomspace(1e-2, 10.0, 61)  # reduced frequencies of the stored A(k)
@@ -29,34 +30,73 @@ class ResultsFileError(PipelineError):
 
 
 def package_version() -> str:
-    """The installed aeromodal version (or "unknown" when run from a source tree without metadata)."""
-    try:
-        from importlib.metadata import version
+    """The installed aeromodal version (or "unknown" when run from a source tree that was never installed)."""
+    from importlib.metadata import PackageNotFoundError, version
 
+    try:
         return version("aeromodal")
-    except Exception:  # noqa: BLE001 - any metadata problem means "unknown", never a failure
+    except PackageNotFoundError:
         return "unknown"
 
 
+#: the packages whose sources make up "the code" of :func:`code_digest`
+CODE_PACKAGES = ("modal", "aero", "pipelines")
+
+
+def code_files() -> list[tuple[str, Path]]:
+    """Every ``.py`` file of the imported :data:`CODE_PACKAGES`, as ``(name, path)`` sorted by name, where
+    ``name`` is the path inside the package's parent, e.g. ``"aero/flutter/direct.py"``."""
+    import importlib.util
+
+    out = []
+    for package in CODE_PACKAGES:
+        root = Path(importlib.util.find_spec(package).submodule_search_locations[0])
+        out += [(f"{package}/{p.relative_to(root).as_posix()}", p) for p in root.rglob("*.py")]
+    return sorted(out)
+
+
+@functools.cache
+def code_digest() -> str:
+    """SHA-256 (hex) of the code that computes a result: the name and bytes of every file of :func:`code_files`,
+    in that order. Computed once per process; part of :func:`input_digest` (the ``--cache`` key) and stored as
+    ``/provenance@code_sha256``, so an edited solver never reuses a result of the old code."""
+    h = hashlib.sha256()
+    for name, path in code_files():
+        data = path.read_bytes()
+        h.update(f"{name}\0{len(data)}\0".encode())
+        h.update(data)
+    return h.hexdigest()
+
+
 def input_digest(study, options: str = "") -> str:
-    """SHA-256 of the study text, the texts of its includes, the package version and the command-line
-    ``options`` that change the result (e.g. ``--method``): the cache key."""
+    """SHA-256 of the study text, the texts of its includes, the package version, the code
+    (:func:`code_digest`) and the command-line ``options`` that change the result (e.g. ``--method``): the
+    cache key."""
     h = hashlib.sha256()
     h.update(study.text.encode("utf-8"))
     for p in study.included:
         h.update(b"\0" + Path(p).read_bytes())
     h.update(b"\0" + package_version().encode())
+    h.update(b"\0" + code_digest().encode())
     h.update(b"\0" + options.encode())
     return h.hexdigest()
 
 
-def _git_commit() -> str:
-    root = Path(__file__).resolve().parent.parent
+def _git_commit(root=None) -> str:
+    """``HEAD`` of the git checkout the code runs from; empty when ``root`` (the directory holding the
+    packages, default this installation's) is not the top of a git work tree, e.g. a site-packages directory
+    that happens to lie inside some repository."""
+    root = Path(__file__).resolve().parent.parent if root is None else Path(root).resolve()
     try:
+        top = subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"], capture_output=True,
+                             text=True, timeout=5)
+        if top.returncode != 0 or Path(top.stdout.strip()).resolve() != root:
+            return ""
         out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
         return out.stdout.strip() if out.returncode == 0 else ""
     except (OSError, subprocess.SubprocessError):
         return ""
+
 
 
 def provenance() -> dict:
@@ -68,7 +108,7 @@ def provenance() -> dict:
     out = {"aeromodal": package_version(), "python": platform.python_version(), "numpy": np.__version__,
            "scipy": scipy.__version__, "casadi": casadi.__version__, "h5py": h5py.__version__,
            "hdf5": h5py.version.hdf5_version, "matplotlib": matplotlib.__version__,
-           "platform": platform.platform(), "git_commit": _git_commit()}
+           "platform": platform.platform(), "git_commit": _git_commit(), "code_sha256": code_digest()}
     try:
         import numba
 

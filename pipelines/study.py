@@ -12,6 +12,7 @@ key and what is expected, e.g. ``wing.toml: [structure] 'Ia' is not a key; did y
 from __future__ import annotations
 
 import difflib
+import importlib.resources
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -24,7 +25,11 @@ from .errors import StudyError
 
 __all__ = ["Study", "load_study", "SCHEMA", "DATA_DIR"]
 
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+#: The bundled data sets and studies: the package ``pipelines.data`` (``data/`` of the source tree, mapped by
+#: ``package-dir`` in pyproject.toml; inside site-packages after ``pip install``). Includes are resolved here
+#: after the including file's own directory.
+DATA_DIR = Path(str(importlib.resources.files("pipelines.data")))
+
 
 
 @dataclass(frozen=True)
@@ -162,9 +167,10 @@ def _resolve_include(name, base: Path, fname: str) -> Path:
     for candidate in (base / name, DATA_DIR / name):
         if candidate.is_file():
             return candidate
-    raise StudyError(
-        f"{fname}: include = {name!r}: no such file beside the study ({str(base)!r}) or in {str(DATA_DIR)!r}"
-    )
+    bundled = sorted(p.name for p in DATA_DIR.glob("*.toml"))
+    hint = _suggest(name, bundled) if bundled else ""
+    raise StudyError(f"{fname}: include = {name!r}: no such file beside the study ({str(base)!r}) or among the "
+                     f"bundled data sets ('aeromodal studies' lists them){hint}")
 
 
 def _check_value(fname: str, table: str, key: str, spec: Key, value):
