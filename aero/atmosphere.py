@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from numbers import Real
 
 from .errors import AtmosphereError
 
@@ -81,8 +82,10 @@ class ISAState:
 
 def isa(altitude: float) -> ISAState:
     """The ISA state at geopotential ``altitude`` [m], -2000 <= altitude <= 84852."""
-    if isinstance(altitude, bool) or not isinstance(altitude, (int, float)) or not math.isfinite(altitude):
-        raise AtmosphereError(f"altitude must be a finite number [m], got {altitude!r}")
+    # any real number (numpy scalars included), never a bool; shown as a plain float, not as a numpy repr
+    if isinstance(altitude, bool) or not isinstance(altitude, Real) or not math.isfinite(altitude):
+        shown = altitude.item() if hasattr(altitude, "dtype") and hasattr(altitude, "item") else altitude
+        raise AtmosphereError(f"altitude must be a finite number [m], got {shown!r}")
     h = float(altitude)
     if not MIN_ALTITUDE <= h <= MAX_ALTITUDE:
         raise AtmosphereError(

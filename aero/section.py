@@ -19,9 +19,14 @@ from .errors import SectionError
 __all__ = ["Section"]
 
 
+def _shown(value):
+    """``value`` for a message: numpy scalars as the Python number they hold (``7.0``, not ``np.float64(7.0)``)."""
+    return repr(value.item() if isinstance(value, np.generic) else value)
+
+
 def _number(value, name, unit):
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real) or not math.isfinite(value):
-        raise SectionError(f"{name} must be a finite number [{unit}], got {value!r}")
+        raise SectionError(f"{name} must be a finite number [{unit}], got {_shown(value)}")
     return float(value)
 
 
@@ -58,8 +63,8 @@ class Section:
             )
         if (self.density is None) == (self.altitude is None):
             raise SectionError(
-                f"give exactly one of density [kg/m^3] or altitude [m]; got density={self.density!r}, "
-                f"altitude={self.altitude!r}"
+                f"give exactly one of density [kg/m^3] or altitude [m]; got density={_shown(self.density)}, "
+                f"altitude={_shown(self.altitude)}"
             )
         if self.altitude is not None:
             rho = isa(_number(self.altitude, "altitude", "m")).density

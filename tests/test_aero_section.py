@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from aero.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
@@ -43,6 +44,11 @@ _BAD = [
     (dict(semi_chord=0.9, elastic_axis=0.0, altitude=math.nan), "altitude", math.nan),
     (dict(semi_chord=0.9, elastic_axis=0.0, altitude=True), "altitude", True),
     (dict(semi_chord=0.9, elastic_axis=0.0, altitude="1000"), "altitude", "1000"),
+    # numpy scalars (what a computation hands over): shown as plain numbers, never as "np.float64(nan)"
+    (dict(semi_chord=np.float64(math.nan), elastic_axis=0.0, density=1.225), "semi_chord", math.nan),
+    (dict(semi_chord=0.9, elastic_axis=np.float32(1.5), density=1.225), "elastic_axis", 1.5),
+    (dict(semi_chord=0.9, elastic_axis=np.bool_(True), density=1.225), "elastic_axis", True),
+    (dict(semi_chord=0.9, elastic_axis=0.0, density=np.float64(-1.0)), "density", -1.0),
 ]
 
 
@@ -61,6 +67,7 @@ def test_invalid_section_raises_section_error_naming_parameter_and_value(kwargs,
     assert "\n" not in msg
     assert name in msg
     assert _shown(value) in msg
+    assert "np." not in msg
     assert isinstance(info.value, ValueError) and isinstance(info.value, AeroError)
 
 
@@ -75,6 +82,12 @@ def test_exactly_one_of_density_and_altitude(kwargs):
     msg = str(info.value)
     assert "\n" not in msg and "density" in msg and "altitude" in msg
     assert repr(kwargs.get("density")) in msg and repr(kwargs.get("altitude")) in msg
+
+
+def test_both_density_and_altitude_as_numpy_scalars_are_shown_as_numbers():
+    with pytest.raises(SectionError) as info:
+        Section(0.9, 0.0, density=np.float64(1.225), altitude=np.float64(0.0))
+    assert "got density=1.225, altitude=0.0" in str(info.value)
 
 
 def test_valid_section_stores_floats_and_accepts_ints():
@@ -95,25 +108,25 @@ def test_section_is_frozen():
 # ------------------------------------------------------------------------------------------ derived values
 
 
-@pytest.mark.parametrize("b, a", [(0.9144, -0.34), (1.0, -0.5), (0.3, 0.4), (2.0, -0.8)])
-def test_e_is_distance_of_elastic_axis_aft_of_quarter_chord(b, a):
-    # Quarter chord at -b/2 from mid-chord, elastic axis at a b: e = a b + b/2 = b (1/2 + a).
+# Wings described by their geometry (chord [m], elastic axis in per cent of chord from the leading edge), with
+# Theodorsen's a read off the chord line by hand (leading edge at a = -1, mid-chord 0, trailing edge +1) and
+# e = (elastic axis - quarter chord) measured on the chord line: numbers written out, not the code's formula.
+_GEOMETRY = [
+    # (chord [m], b [m], elastic axis [% chord], a [-], e [m])
+    (1.8288, 0.9144, 33.0, -0.34, 0.146304),  # Goland (1945), REFERENCES.md: 6 ft chord, elastic axis 33 %: 8 %
+    (2.0, 1.0, 25.0, -0.5, 0.0),  # at the quarter chord: no offset
+    (2.0, 1.0, 50.0, 0.0, 0.5),  # mid-chord: a quarter chord behind the quarter chord
+    (0.6, 0.3, 70.0, 0.4, 0.27),  # 45 % of 0.6 m
+    (4.0, 2.0, 10.0, -0.8, -0.6),  # ahead of the quarter chord: 15 % of 4 m, negative
+]
+
+
+@pytest.mark.parametrize("chord, b, percent, a, e", _GEOMETRY)
+def test_e_is_distance_of_elastic_axis_aft_of_quarter_chord(chord, b, percent, a, e):
     s = Section(b, a, density=1.225)
-    assert s.e == pytest.approx(b * (0.5 + a), rel=1e-15, abs=1e-16)
-    assert s.chord == 2 * b
-    assert (s.e > 0) == (a > -0.5)
-
-
-def test_goland_e():
-    # Goland (1945) SI data (REFERENCES.md): b = 0.9144 m, a = -0.34 -> e = 0.9144 * 0.16 = 0.146304 m.
-    assert Section(0.9144, -0.34, density=1.225).e == pytest.approx(0.146304, rel=1e-13)
-
-
-@pytest.mark.parametrize("h", [-2000.0, 0.0, 3048.0, 11000.0, 25000.0, 84852.0])
-def test_altitude_sets_density_from_isa(h):
-    s = Section(0.9144, -0.34, altitude=h)
-    assert s.density == isa(h).density
-    assert s.altitude == h
+    # the inputs are decimal literals, so e carries a few ulps of their rounding: 1e-14 relative, 1e-15 m absolute
+    assert s.e == pytest.approx(e, rel=1e-14, abs=1e-15)
+    assert s.chord == pytest.approx(chord, rel=1e-15)
 
 
 def test_sea_level_altitude_gives_1225():
@@ -182,6 +195,14 @@ def test_isa_against_ussa1976_tables(h):
     assert s.density == pytest.approx(s.pressure / (287.05287 * s.temperature), rel=1e-14)
 
 
+@pytest.mark.parametrize("h", sorted(h for h, row in _USSA1976.items() if row[2] is not None))
+def test_altitude_sets_the_density_of_the_standard_atmosphere(h):
+    # USSA 1976 table densities (5 digits, hence rel = 1e-4), reached through Section(altitude=...)
+    s = Section(0.9144, -0.34, altitude=h)
+    assert s.density == pytest.approx(_USSA1976[h][2], rel=1e-4)
+    assert s.altitude == h
+
+
 def test_isa_sea_level_speed_of_sound():
     # USSA 1976 sea-level speed of sound 340.294 m/s (6 digits).
     assert isa(0.0).speed_of_sound == pytest.approx(340.294, rel=2e-6)
@@ -216,3 +237,15 @@ def test_isa_outside_model_raises(h):
         isa(h)
     assert isinstance(info.value, ValueError)
     assert "altitude" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_isa_accepts_numpy_scalars_and_shows_them_as_numbers():
+    # a numpy altitude is a number like any other (it was refused as "not a finite number")
+    assert isa(np.float32(3000.0)) == isa(3000.0)
+    assert isa(np.int64(3000)) == isa(3000.0)
+    for bad, shown in [(np.float64(math.nan), "got nan"), (np.float64(1e5), "altitude = 100000.0 m is outside")]:
+        with pytest.raises(AtmosphereError) as info:
+            isa(bad)
+        assert shown in str(info.value) and "np." not in str(info.value)
+    with pytest.raises(AtmosphereError, match="got True"):
+        isa(np.bool_(True))
