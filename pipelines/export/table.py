@@ -59,7 +59,7 @@ class ModeTable:
         Stored reduced frequencies [-].
     QHH : ndarray or None, (m, n, n) complex
         Generalised aerodynamic matrices in the Nastran convention ``F = q_dyn QHH q`` (q_dyn = rho V^2 / 2):
-        ``QHH(k) = 2 k^2 A(k) / (rho b^2)`` [1/(Pa) per unit modal coordinates, i.e. m s^2/kg... see docs].
+        ``QHH(k) = 2 k^2 A(k) / (rho b^2)`` [m/kg = 1/(Pa s^2), mass-normalised modes; docs/export.md].
     """
 
     study_name: str
