@@ -62,7 +62,8 @@ class Spectrum:
         ``(points, counts)``: frequencies between consecutive roots [rad/s] and the count J at each [-],
         ``counts[i] == i + 1``.
     elements : int
-        Number of equal elements of the dynamic stiffness model behind the count (J_0 = 0 below ``upper``).
+        Number of equal elements of the dynamic stiffness model of the count at ``upper`` (J_0 = 0 below
+        ``upper``); each lower certificate point is counted with the smallest model for its own frequency.
     """
 
     omega: np.ndarray
@@ -164,7 +165,7 @@ def _bisect_count(beam, lo: float, hi: float, target: int, n_el: int) -> float:
         if hi - lo <= 4 * _EPS * hi:
             break
         mid = 0.5 * (lo + hi)
-        if count_below(beam, mid, n_el) >= target:
+        if count_below(beam, mid) >= target:
             hi = mid
         else:
             lo = mid
@@ -180,7 +181,7 @@ def _isolating_intervals(beam, lo, hi, j_lo, j_hi, n_el, out, depth=0):
         out.append((lo, hi, d))
         return
     mid = 0.5 * (lo + hi)
-    j_mid = int(count_below(beam, mid, n_el))
+    j_mid = int(count_below(beam, mid))
     _isolating_intervals(beam, lo, mid, j_lo, j_mid, n_el, out, depth + 1)
     _isolating_intervals(beam, mid, hi, j_mid, j_hi, n_el, out, depth + 1)
 
@@ -199,7 +200,7 @@ def _repair(beam, lo, hi, j_lo, j_hi, n_el) -> list:
             _refine(np.array([a]), np.array([b]), np.array([fa]), np.array([fb]), A, B, mu, out)
             found.append(float(out[0]))
         else:
-            target = int(count_below(beam, a, n_el)) + 1
+            target = int(count_below(beam, a)) + 1
             r = _bisect_count(beam, a, b, target, n_el)
             found.extend([r] * mult)
     return found
@@ -220,7 +221,7 @@ def _certify(beam, roots: np.ndarray, top: float):
     n_el = elements_for(beam, top)
     for _attempt in range(3):
         points, expected = _check_points(roots, top)
-        counts = np.asarray(count_below(beam, points, n_el)).reshape(-1)
+        counts = np.asarray(count_below(beam, points)).reshape(-1)  # each point with its own element model
         if np.array_equal(counts, expected):
             return roots, points, counts, n_el
         # interval by interval: (previous point, point) must hold exactly the roots of one group
@@ -286,6 +287,38 @@ def _validate_request(n, omega_max):
     return None, w
 
 
+def _count_lower_bound(beam, omega: float) -> int:
+    """A rigorous lower bound of J(omega) in closed form: the uncoupled frequencies of a lighter beam.
+
+    The mass form obeys ``m H^2 - 2 m x_alpha H Psi + I_alpha Psi^2 >= (1 - sqrt(mu)) (m H^2 + I_alpha Psi^2)``
+    (Young's inequality with ``t = sqrt(mu)``), so by the min-max principle each natural frequency is at most
+    the same-numbered uncoupled one divided by ``sqrt(1 - sqrt(mu))``; and the uncoupled ones (eqs. 55, 58)
+    are below ``(k pi / L)^2 sqrt(EI/m)`` (the k-th root of eq. 55 is below k pi) and exactly
+    ``(2k - 1) pi / (2L) sqrt(GJ/I_alpha)``.
+    """
+    w = omega * math.sqrt(1.0 - math.sqrt(beam.mu))
+    bending = math.floor(math.sqrt(w / math.sqrt(beam.EI / beam.m)) * beam.L / math.pi * (1 - 1e-12))
+    torsion = math.floor((w / (math.pi / (2 * beam.L) * math.sqrt(beam.GJ / beam.I_alpha)) + 1) / 2 * (1 - 1e-12))
+    return max(0, bending) + max(0, torsion)
+
+
+def _check_omega_max(beam, omega_max: float) -> None:
+    """Refuse an omega_max with more than MAX_MODES frequencies below it: by the closed-form bound at once,
+    else by the Wittrick-Williams count (one count, a small fraction of the cost of the request)."""
+    implied = _count_lower_bound(beam, omega_max)
+    if implied <= MAX_MODES:
+        implied = int(count_below(beam, omega_max))
+        if implied <= MAX_MODES:
+            return
+        what = f"has {implied}"
+    else:
+        what = f"has at least {implied if implied < 10**9 else f'{float(implied):.3g}'}"
+    raise FrequencyRequestError(
+        f"omega_max = {omega_max:g} rad/s {what} natural frequencies below it, more than the maximum of one "
+        f"request, modal.MAX_MODES = {MAX_MODES}; ask for a lower omega_max or for n <= {MAX_MODES}"
+    )
+
+
 def _uncoupled_estimate(beam, n: int) -> float:
     wb = beam.uncoupled_bending_frequencies(n)
     wt = beam.uncoupled_torsion_frequencies(n)
@@ -300,9 +333,10 @@ def natural_frequencies(beam, n: int | None = None, omega_max: float | None = No
     beam : CantileverBeam
         The beam.
     n : int, optional
-        Number of frequencies, >= 1.
+        Number of frequencies [-], 1 <= n <= :data:`MAX_MODES`.
     omega_max : float, optional
-        Upper limit [rad/s], > 0: every natural frequency below it is returned.
+        Upper limit [rad/s], > 0, with at most :data:`MAX_MODES` natural frequencies below it: every natural
+        frequency below it is returned.
 
     Returns
     -------
@@ -312,11 +346,14 @@ def natural_frequencies(beam, n: int | None = None, omega_max: float | None = No
     Raises
     ------
     FrequencyRequestError
-        Neither or both of ``n`` and ``omega_max``, or a non-positive value.
+        Neither or both of ``n`` and ``omega_max``, a non-positive value, ``n > MAX_MODES`` or an ``omega_max``
+        with more than ``MAX_MODES`` frequencies below it (refused before the computation).
     CertificationError
         If the roots of Delta and the count cannot be reconciled (not seen for physical beams).
     """
     n, omega_max = _validate_request(n, omega_max)
+    if omega_max is not None:
+        _check_omega_max(beam, omega_max)
     if not beam.is_coupled:
         return _uncoupled(beam, n, omega_max)
     w1 = min(beam.uncoupled_bending_frequencies(1)[0], beam.uncoupled_torsion_frequencies(1)[0])
@@ -379,7 +416,7 @@ def _uncoupled(beam, n, omega_max) -> Spectrum:
         top = 0.5 * (w[-1] + nxt)
     n_el = elements_for(beam, top)
     points, expected = _check_points(w, top)
-    counts = np.asarray(count_below(beam, points, n_el)).reshape(-1)
+    counts = np.asarray(count_below(beam, points)).reshape(-1)
     if not np.array_equal(counts, expected):
         raise CertificationError(
             f"the uncoupled frequencies of eqs. (55) and (58) disagree with the Wittrick-Williams count "

@@ -25,7 +25,9 @@ relates the state ``(H, H', H'', H''', Psi, Psi')`` at the two ends; with the en
 ``(-EI H''', EI H'', GJ Psi')`` at y = l (from integrating the virtual work by parts), ``K = F U^{-1}``. It is
 computed in dimensionless variables (``H / l``, forces times ``l / GJ``), a congruence that keeps the inertia.
 Short elements keep the exponential small, so this is well conditioned at every frequency, omega -> 0 included
-(where K tends to the static stiffness of a Hermite beam and a torsion bar).
+(where K tends to the static stiffness of a Hermite beam and a torsion bar). ``expm`` is evaluated for all
+frequencies at once (:func:`_expm`: the scaling-and-squaring Pade(13) algorithm of Higham 2005, the one
+``scipy.linalg.expm`` is built on, vectorised over the frequencies).
 """
 
 from __future__ import annotations
@@ -33,7 +35,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
+
+from ._jit import HAVE_NUMBA, njit, prange
+from .errors import FrequencyRequestError
 
 __all__ = ["element_dynamic_stiffness", "elements_for", "count_below", "CLAMPED_CLAMPED_ROOT"]
 
@@ -42,16 +46,75 @@ CLAMPED_CLAMPED_ROOT = 4.730040744862704
 _SAFETY = 0.98  # element length margin below the bound
 
 
+def _element_lengths(beam, w):
+    """The longest element length [m] for which J_0 = 0 below ``w`` [rad/s] (module docstring), w > 0."""
+    f = 1.0 + math.sqrt(beam.mu)
+    l_b = CLAMPED_CLAMPED_ROOT * (beam.EI / (beam.m * w * w * f)) ** 0.25
+    l_t = math.pi / w * math.sqrt(beam.GJ / (beam.I_alpha * f))
+    return _SAFETY * np.minimum(l_b, l_t)
+
+
 def elements_for(beam, omega_max: float) -> int:
     """The number of equal elements for which no element has a clamped-clamped frequency below ``omega_max``."""
     w = float(omega_max)
     if w <= 0.0:
         return 1
+    return max(1, math.ceil(beam.L / float(_element_lengths(beam, w))))
+
+
+def _elements_each(beam, flat):
+    """:func:`elements_for` at each frequency of a 1-D array."""
+    out = np.ones(flat.shape, dtype=np.int64)
+    pos = flat > 0.0
+    out[pos] = np.maximum(1, np.ceil(beam.L / _element_lengths(beam, flat[pos]))).astype(np.int64)
+    return out
+
+
+def highest_countable(beam) -> float:
+    """The highest frequency [rad/s] whose count needs at most :data:`MAX_ELEMENTS` elements."""
     f = 1.0 + math.sqrt(beam.mu)
-    l_b = CLAMPED_CLAMPED_ROOT * (beam.EI / (beam.m * w * w * f)) ** 0.25
-    l_t = math.pi / w * math.sqrt(beam.GJ / (beam.I_alpha * f))
-    l_max = _SAFETY * min(l_b, l_t)
-    return max(1, math.ceil(beam.L / l_max))
+    l = beam.L / MAX_ELEMENTS / _SAFETY
+    w_b = (CLAMPED_CLAMPED_ROOT / l) ** 2 * math.sqrt(beam.EI / (beam.m * f))
+    w_t = math.pi / l * math.sqrt(beam.GJ / (beam.I_alpha * f))
+    return min(w_b, w_t) * (1 - 1e-12)
+
+
+#: The largest element model a count may use [-]: about 100 times the model of MAX_MODES frequencies of a
+#: typical wing, so that a count costs at most about a second (its cost is proportional to the elements).
+MAX_ELEMENTS = 200_000
+
+
+# Pade(13) coefficients and the norm bound theta_13 of Higham (2005), "The scaling and squaring method for the
+# matrix exponential revisited", SIAM J. Matrix Anal. Appl. 26(4) 1179-1193, Table 2.2 and eq. (2.5)
+_PADE13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0, 129060195264000.0,
+           10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0)
+_THETA13 = 5.371920351148152
+
+
+def _expm(A):
+    """``expm`` of each matrix of a stack ``(..., k, k)``: scaling and squaring with the Pade(13) approximant.
+
+    Each matrix gets its own number of squarings, ``s = max(0, ceil(log2(||A||_1 / theta_13)))``.
+    """
+    A = np.asarray(A, dtype=float)
+    shape = A.shape
+    A = A.reshape((-1,) + shape[-2:])
+    norm = np.abs(A).sum(axis=-2).max(axis=-1)
+    with np.errstate(divide="ignore"):
+        s = np.maximum(0, np.ceil(np.log2(np.where(norm > 0, norm / _THETA13, 1.0)))).astype(int)
+    A = A / np.exp2(s)[:, None, None]
+    b = _PADE13
+    eye = np.eye(shape[-1])
+    A2 = A @ A
+    A4 = A2 @ A2
+    A6 = A4 @ A2
+    U = A @ (A6 @ (b[13] * A6 + b[11] * A4 + b[9] * A2) + b[7] * A6 + b[5] * A4 + b[3] * A2 + b[1] * eye)
+    V = A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2) + b[6] * A6 + b[4] * A4 + b[2] * A2 + b[0] * eye
+    R = np.linalg.solve(V - U, V + U)
+    for k in range(int(s.max()) if s.size else 0):
+        sq = s > k
+        R[sq] = R[sq] @ R[sq]
+    return R.reshape(shape)
 
 
 def element_dynamic_stiffness(beam, omega, n_elements: int) -> np.ndarray:
@@ -72,7 +135,7 @@ def element_dynamic_stiffness(beam, omega, n_elements: int) -> np.ndarray:
     A[..., 3, 4] = -b_e * xb
     A[..., 5, 0] = a_e * xb / rb2
     A[..., 5, 4] = -a_e
-    T = expm(A)
+    T = _expm(A)
     e = beam.EI / beam.GJ
     eye = np.broadcast_to(np.eye(6), T.shape)
     U = np.stack([eye[..., 0, :], eye[..., 1, :], eye[..., 4, :], T[..., 0, :], T[..., 1, :], T[..., 4, :]], axis=-2)
@@ -89,12 +152,12 @@ def _negative_count(D):
     return np.sum(np.linalg.eigvalsh(D) < 0.0, axis=-1)
 
 
-def _count(beam, flat, n_elements):
-    K = element_dynamic_stiffness(beam, flat, n_elements)
+def _count_numpy(K, n_elements):
+    """The count by block elimination from the root, vectorised over frequencies (used without numba)."""
     Kaa, Kab = K[..., :3, :3], K[..., :3, 3:]
     Kba, Kbb = K[..., 3:, :3], K[..., 3:, 3:]
     interior = Kbb + Kaa
-    J = np.zeros(flat.shape, dtype=np.int64)
+    J = np.zeros(K.shape[:-2], dtype=np.int64)
     D = Kbb.copy() if n_elements == 1 else interior.copy()
     for i in range(1, n_elements + 1):
         J += _negative_count(D)
@@ -103,6 +166,113 @@ def _count(beam, flat, n_elements):
         nxt = Kbb if i + 1 == n_elements else interior
         D = nxt - Kba @ np.linalg.solve(D, Kab)
     return J
+
+
+@njit
+def _jacobi3(D, V, lam):
+    """Eigen-decomposition ``D = V diag(lam) V^T`` of a symmetric 3 x 3 matrix (cyclic Jacobi; D is destroyed).
+
+    Jacobi rotations are accurate to round-off relative to each eigenvalue's scale (Demmel & Veselic 1992),
+    so the sign of a small eigenvalue, which is all the count needs, is as reliable as LAPACK's.
+    """
+    for i in range(3):
+        for j in range(3):
+            V[i, j] = 1.0 if i == j else 0.0
+    for _sweep in range(60):
+        done = True
+        for p, q in ((0, 1), (0, 2), (1, 2)):
+            apq = D[p, q]
+            if apq == 0.0 or abs(apq) <= 1e-18 * math.sqrt(abs(D[p, p] * D[q, q])):
+                D[p, q] = D[q, p] = 0.0
+                continue
+            done = False
+            tau = (D[q, q] - D[p, p]) / (2.0 * apq)
+            t = (1.0 if tau >= 0.0 else -1.0) / (abs(tau) + math.hypot(1.0, tau))
+            c = 1.0 / math.sqrt(1.0 + t * t)
+            sn = t * c
+            for k in range(3):  # D <- D J (columns p, q)
+                dkp, dkq = D[k, p], D[k, q]
+                D[k, p] = c * dkp - sn * dkq
+                D[k, q] = sn * dkp + c * dkq
+            for k in range(3):  # D <- J^T D (rows p, q)
+                dpk, dqk = D[p, k], D[q, k]
+                D[p, k] = c * dpk - sn * dqk
+                D[q, k] = sn * dpk + c * dqk
+            D[p, q] = D[q, p] = 0.0
+            for k in range(3):
+                vkp, vkq = V[k, p], V[k, q]
+                V[k, p] = c * vkp - sn * vkq
+                V[k, q] = sn * vkp + c * vkq
+        if done:
+            break
+    for i in range(3):
+        lam[i] = D[i, i]
+
+
+@njit
+def _count_one(K, n_elements):
+    """Negative pivots of the cantilever's assembled stiffness at one frequency; -1 if a pivot is singular.
+
+    The same block elimination from the root as :func:`_count_numpy`, each 3 x 3 pivot block ``D`` by its
+    eigen-decomposition: its negative eigenvalues are counted and ``D^-1`` applied as ``V diag(1/lam) V^T``,
+    which keeps every Schur complement exactly symmetric.
+    """
+    D = np.empty((3, 3))
+    W = np.empty((3, 3))
+    V = np.empty((3, 3))
+    Y = np.empty((3, 3))
+    lam = np.empty(3)
+    for i in range(3):
+        for j in range(3):
+            D[i, j] = K[3 + i, 3 + j] + (K[i, j] if n_elements > 1 else 0.0)
+    J = 0
+    for e in range(1, n_elements + 1):
+        for i in range(3):
+            for j in range(3):
+                W[i, j] = 0.5 * (D[i, j] + D[j, i])
+        _jacobi3(W, V, lam)
+        for i in range(3):
+            if lam[i] < 0.0:
+                J += 1
+            elif lam[i] == 0.0:
+                return -1
+        if e == n_elements:
+            break
+        # Y = V^T Kab; next D = nxt - Y^T diag(1/lam) Y
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += V[k, i] * K[k, 3 + j]
+                Y[i, j] = acc
+        last = e + 1 == n_elements
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += Y[k, i] * Y[k, j] / lam[k]
+                D[i, j] = K[3 + i, 3 + j] + (0.0 if last else K[i, j]) - acc
+    return J
+
+
+@njit(parallel=True)
+def _count_kernel(K, n_elements, out):
+    for p in prange(K.shape[0]):
+        out[p] = _count_one(K[p], n_elements[p])
+
+
+def _count(beam, flat, n_elements):
+    """J at each frequency of ``flat``; ``n_elements`` an int or one per frequency (compiled kernel only)."""
+    if not HAVE_NUMBA:  # one model for all: the vectorised elimination costs the same for any number of points
+        n = int(np.max(n_elements))
+        return _count_numpy(element_dynamic_stiffness(beam, flat, n), n)
+    n_el = np.broadcast_to(np.asarray(n_elements, dtype=np.int64), flat.shape)
+    K = element_dynamic_stiffness(beam, flat, n_el)
+    out = np.empty(flat.shape, dtype=np.int64)
+    _count_kernel(np.ascontiguousarray(K), np.ascontiguousarray(n_el), out)
+    if np.any(out < 0):
+        raise np.linalg.LinAlgError("singular pivot block")
+    return out
 
 
 def count_below(beam, omega, n_elements: int | None = None):
@@ -115,26 +285,51 @@ def count_below(beam, omega, n_elements: int | None = None):
     omega : float or array_like
         Circular frequencies [rad/s], >= 0.
     n_elements : int, optional
-        Number of equal elements; by default the smallest number for which ``J_0 = 0`` at ``max(omega)``.
-        A smaller number than that raises ``ValueError`` (the count would not be certified).
+        Number of equal elements [-] for every frequency; by default, for each frequency, the smallest number
+        for which ``J_0 = 0`` there (J does not depend on the number of elements once ``J_0 = 0``, and the
+        cost of a count is proportional to it; a model much finer than needed also blurs the count's
+        transition at a natural frequency, to ~1e-8 relative at 300 times too many). A number too small for ``max(omega)`` raises
+        :class:`~modal.errors.FrequencyRequestError` (the count would not be certified).
 
     Returns
     -------
     int or ndarray of int
         Same shape as ``omega``.
+
+    Raises
+    ------
+    FrequencyRequestError
+        If a frequency is not finite or negative, or ``n_elements`` is not a whole number large enough.
     """
-    w = np.asarray(omega, dtype=float)
-    if np.any(~np.isfinite(w)) or np.any(w < 0):
-        raise ValueError(f"omega must be finite and >= 0 [rad/s], got {w!r}")
-    flat = np.atleast_1d(w).ravel()
-    needed = elements_for(beam, float(flat.max()) if flat.size else 0.0)
-    if n_elements is None:
-        n_elements = needed
-    elif n_elements < needed:
-        raise ValueError(
-            f"n_elements = {n_elements} is too few to certify J_0 = 0 up to omega = {flat.max()!r} rad/s; "
-            f"need >= {needed}"
+    try:
+        w = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        raise FrequencyRequestError(f"omega must be finite numbers >= 0 [rad/s], got {omega!r}") from None
+    bad = ~(np.isfinite(w) & (w >= 0))
+    if np.any(bad):
+        raise FrequencyRequestError(
+            f"omega must be finite and >= 0 [rad/s], got {float(w[bad].ravel()[0])!r} rad/s"
         )
+    flat = np.atleast_1d(w).ravel()
+    top = float(flat.max()) if flat.size else 0.0
+    if elements_for(beam, top) > MAX_ELEMENTS:
+        raise FrequencyRequestError(
+            f"omega = {top:g} rad/s is too high for a certified count: it needs {elements_for(beam, top)} "
+            f"elements, more than MAX_ELEMENTS = {MAX_ELEMENTS}; this beam's count is limited to omega <= "
+            f"{highest_countable(beam):g} rad/s"
+        )
+    if n_elements is None:
+        n_elements = _elements_each(beam, flat)
+    else:
+        from .frequencies import validate_count
+
+        n_elements = validate_count(n_elements, "n_elements")
+        needed = elements_for(beam, top)
+        if n_elements < needed:
+            raise FrequencyRequestError(
+                f"n_elements = {n_elements} is too few to certify J_0 = 0 up to omega = {top!r} rad/s; "
+                f"need >= {needed}"
+            )
     try:
         J = _count(beam, flat, n_elements)
     except np.linalg.LinAlgError:
