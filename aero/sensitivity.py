@@ -15,10 +15,20 @@ The whole chain is one system of equations ``R(Z, theta) = 0`` in CasADi, with t
 At the converged numerical solution ``Z*`` (from the certified modes and the direct flutter point)
 ``dZ/dtheta = -R_Z^{-1} R_theta``; the rows of V and omega are ``dV_f/dtheta`` and ``domega_f/dtheta``.
 The same residual serves the design problem of :mod:`aero.design`.
+
+Ctrl-C: CasADi loses a ``KeyboardInterrupt`` raised while it is inside a native call (its overload resolution
+calls back into Python, e.g. ``shape``, and clears any exception raised there, so a Python SIGINT handler that
+runs at that moment raises into the void: the run went on and finished with exit 0). While the chain is built
+and evaluated, SIGINT therefore only sets a flag (:class:`_Interrupts`), which is checked after each CasADi
+call: a pending interrupt is then delivered to the handler that was installed before (normally
+``KeyboardInterrupt``).
 """
 
 from __future__ import annotations
 
+import logging
+import signal
+import threading
 from dataclasses import dataclass
 
 import casadi as ca
@@ -27,9 +37,12 @@ import numpy as np
 from modal.basis import gauss_legendre
 from modal.roots import characteristic_roots
 
+from .errors import AeroInputError
 from .flutter.direct import flutter_residual
 
 __all__ = ["PARAMETERS", "Sensitivities", "FlutterSystem", "sensitivities"]
+
+log = logging.getLogger(__name__)
 
 STRUCTURAL = ("EI", "GJ", "m", "I_alpha", "x_alpha", "L")
 AERODYNAMIC = ("semi_chord", "elastic_axis", "density")
@@ -58,6 +71,52 @@ class Sensitivities:
     values: dict
     flutter_speed: dict
     flutter_frequency: dict
+
+
+class _Interrupts:
+    """Context in which SIGINT sets a flag instead of raising; :meth:`check` delivers a pending one.
+
+    CasADi clears exceptions raised inside its native calls (module docstring), so the Python handler must not
+    raise there. On :meth:`check` (after each CasADi call) and on exit, the previous handler is restored and a
+    pending SIGINT is raised again with :func:`signal.raise_signal`, so it is handled exactly as it would have
+    been without this context (``KeyboardInterrupt`` by default, nothing if SIGINT is ignored). Outside the main
+    thread (where no handler can be installed), or when SIGINT is ignored or not handled from Python, it does
+    nothing.
+    """
+
+    def __init__(self):
+        self.pending = False
+        self._previous = None
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.getsignal(signal.SIGINT)
+            if previous not in (None, signal.SIG_IGN):
+                self._previous = previous
+                signal.signal(signal.SIGINT, self._flag)
+        return self
+
+    def _flag(self, signum, frame):
+        self.pending = True
+
+    def check(self):
+        """Deliver a SIGINT received since the last check (raises ``KeyboardInterrupt`` by default)."""
+        if self.pending:
+            self._restore()
+            self.pending = False
+            signal.raise_signal(signal.SIGINT)
+
+    def _restore(self):
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+
+    def __exit__(self, *exc):
+        self._restore()
+        if self.pending:  # an interrupt outranks whatever else ended the block
+            self.pending = False
+            signal.raise_signal(signal.SIGINT)
+        return False
 
 
 def _roots_sx(w, th):
@@ -134,7 +193,12 @@ class FlutterSystem:
 
     def __init__(self, basis, section, result):
         if not result.flutters:
-            raise ValueError("sensitivities need a flutter point; the result has none ('" + result.message + "')")
+            raise AeroInputError(f"sensitivities need a flutter point; the result has none ({result.message!r})")
+        with _Interrupts() as interrupts:
+            self._build(basis, section, result, interrupts.check)
+
+    def _build(self, basis, section, result, check):
+        """The symbolic chain; ``check()`` after each CasADi step delivers a pending Ctrl-C (module docstring)."""
         beam = basis.beam
         n = basis.n
         self.n = n
@@ -155,6 +219,7 @@ class FlutterSystem:
             res += [r, ca.dot(ci, ca.DM(c_ref[i])) - 1.0]
             Hs.append(H)
             Ps.append(Psi)
+            check()
         H = ca.vertcat(*Hs)  # (n, nodes)
         Psi = ca.vertcat(*Ps)
         L = th[5]
@@ -165,33 +230,47 @@ class FlutterSystem:
         Hn = H * ca.repmat(scale, 1, H.shape[1])
         Pn = Psi * ca.repmat(scale, 1, H.shape[1])
         ints = [Hn @ W @ Hn.T, Hn @ W @ Pn.T, Pn @ W @ Hn.T, Pn @ W @ Pn.T]
+        check()
         P = ca.vertcat(wm, *[ca.vec(M) for M in ints], th[6], th[7], th[8])
         vec = np.asarray(result.vector, dtype=complex)
         ref = int(np.argmax(np.abs(vec)))
         q = vec / vec[ref]
         xf = ca.SX.sym("flutter", 2 * n + 2)
         res.append(flutter_residual(xf, P, n, ref))
+        check()
         Z = ca.vertcat(wm, cm, xf)
         R = ca.vertcat(*res)
         self.Z_sym, self.theta_sym, self.R_sym = Z, th, R
         self.residual = ca.Function("chain_residual", [Z, th], [R])
-        self.jacobians = ca.Function("chain_jacobians", [Z, th], [ca.jacobian(R, Z), ca.jacobian(R, th)])
+        check()
+        JZ = ca.jacobian(R, Z)
+        check()
+        Jt = ca.jacobian(R, th)
+        check()
+        self.jacobians = ca.Function("chain_jacobians", [Z, th], [JZ, Jt])
+        check()
         self.Z0 = np.concatenate([sh.omega, sh.coefficients.ravel(), [result.speed, result.frequency], q.real, q.imag])
         self.index_speed = 7 * n
         self.index_frequency = 7 * n + 1
 
     def check(self) -> float:
         """Largest residual of the chain at the numerical solution [-] (round-off expected)."""
-        return float(np.max(np.abs(np.asarray(self.residual(self.Z0, self.theta0)))))
+        with _Interrupts():
+            r = self.residual(self.Z0, self.theta0)
+        return float(np.max(np.abs(np.asarray(r))))
 
     def derivatives(self) -> np.ndarray:
         """``dZ/dtheta`` at the solution, shape (len(Z), 9), by the implicit function theorem."""
-        JZ, Jt = (np.asarray(M) for M in self.jacobians(self.Z0, self.theta0))
+        with _Interrupts():
+            J = self.jacobians(self.Z0, self.theta0)
+        JZ, Jt = (np.asarray(M) for M in J)
         return -np.linalg.solve(JZ, Jt)
 
 
 def sensitivities(basis, section, result) -> Sensitivities:
     """``dV_f/dp`` and ``domega_f/dp`` for every p of :data:`PARAMETERS` (module docstring)."""
+    log.info("sensitivities: the chain of %d exact modes and the flutter point, by the implicit function theorem",
+             basis.n)
     system = FlutterSystem(basis, section, result)
     D = system.derivatives()
     values = dict(zip(PARAMETERS, system.theta0.tolist()))

@@ -1,9 +1,16 @@
 """Exact flutter sensitivities (aero.sensitivity) against central differences of the whole pipeline, and the
 IPOPT design (aero.design) against a plain re-analysis."""
 
+import os
+import signal
+import threading
+import time
+
+import numpy as np
 import pytest
 
 from aero.design import minimum_torsional_stiffness
+from aero.errors import AeroInputError
 from aero.flutter import FlutterModel, flutter
 from aero.section import Section
 from aero.sensitivity import PARAMETERS, FlutterSystem, sensitivities
@@ -75,5 +82,39 @@ def test_no_flutter_point_no_sensitivities():
     sec = Section(0.9144, -0.34, density=1.225)
     basis = beam.modes(4)
     r = flutter(FlutterModel.from_basis(basis, sec), method="k", speed_min=10.0, speed_max=100.0)
-    with pytest.raises(ValueError, match="need a flutter point"):
+    with pytest.raises(AeroInputError, match="need a flutter point"):
         sensitivities(basis, sec, r)
+
+
+def _interrupted(call, delay):
+    """Run ``call()`` with a SIGINT to this process ``delay`` s after the start: where did it arrive?
+
+    "during" (KeyboardInterrupt from the call), "after" (delivered at once outside it: sent after, or just as,
+    the call returned) or "lost" (never delivered at all).
+    """
+    timer = threading.Timer(delay, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        call()
+    except KeyboardInterrupt:
+        timer.join()
+        return "during"
+    try:
+        timer.join()
+        for _ in range(50):  # plain Python: a pending SIGINT is handled at the next bytecode
+            time.sleep(0.01)
+    except KeyboardInterrupt:
+        return "after"
+    return "lost"
+
+
+@pytest.mark.slow
+def test_ctrl_c_while_the_chain_is_built_is_not_lost(nominal):
+    # CasADi clears a KeyboardInterrupt raised inside its native calls: a Ctrl-C in the first ~0.1 s of the
+    # sensitivity stage was swallowed and the run finished with exit 0 (issue 9). The delays cover that window.
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    where = [_interrupted(lambda: sensitivities(*nominal), delay) for delay in np.linspace(0.002, 0.08, 14)]
+    assert "lost" not in where, where
+    assert where.count("during") >= 10, where  # the stage takes ~0.5 s: nearly all signals arrive inside it
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is put back
+    assert sensitivities(*nominal).flutter_speed["GJ"] > 0  # and the chain still works afterwards

@@ -1,8 +1,10 @@
 """The aeromodal command line: exit codes, JSON, table, plot (pipelines.cli)."""
 
 import json
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -72,8 +74,9 @@ GOLAND = str(DATA_DIR / "studies" / "goland.toml")
 def test_flutter_json_with_sensitivities(capsys):
     assert main(["flutter", GOLAND, "--json", "--sensitivities"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"flutter_speed", "flutter_frequency", "reduced_frequency", "method", "modes",
-                        "divergence_speed", "sensitivities"}
+    assert set(out) == {"status", "critical", "speed_range", "flutter_speed", "flutter_frequency", "reduced_frequency",
+                        "method", "modes", "divergence_speed", "sensitivities"}
+    assert out["status"] == "flutter" and out["critical"] == "flutter"
     assert out["method"] == "casadi" and out["modes"] == 6
     assert out["flutter_speed"] == pytest.approx(137.0, rel=1e-3)  # REFERENCES.md: about 137.0 m/s at 70.0 rad/s
     assert out["flutter_frequency"] == pytest.approx(70.0, rel=1e-3)
@@ -109,3 +112,31 @@ def test_flutter_needs_aerodynamics(tmp_path, capsys):
     p.write_text((DATA_DIR / "goland_banerjee1999.toml").read_text())
     assert main(["flutter", str(p)]) == 2
     assert "needs [aerodynamics]" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [0.0, 0.01, 0.02, 0.03, 0.04, 0.05])
+def test_ctrl_c_in_the_sensitivity_stage_stops_the_run(tmp_path, delay):
+    # issue 9: a Ctrl-C 0.01-0.1 s into the sensitivity stage was swallowed by CasADi and the run finished
+    # with exit 0, writing its result (measured before the fix: about 4 in 10 such signals were lost, at random
+    # points; tests/test_aero_sensitivity.py checks the same in-process with 14 signals). The -v log line
+    # announces the stage; SIGINT follows after `delay` s.
+    target = tmp_path / "goland.h5"
+    p = subprocess.Popen([sys.executable, "-m", "pipelines", "run", "-v", GOLAND, "-o", str(target)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    try:
+        for line in p.stderr:
+            if "INFO: sensitivities:" in line:
+                break
+        else:
+            pytest.fail(f"the sensitivity stage was never announced (exit {p.wait()})")
+        time.sleep(delay)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode != 0, err
+    assert not target.exists()
+    assert not list(tmp_path.glob("*.part")) + list(tmp_path.glob(".*.part"))
