@@ -71,8 +71,9 @@ def minimum_torsional_stiffness(basis, section, result, margin: float = 0.15, re
     reference_speed : float, optional
         V_ref [m/s]; default the nominal flutter speed.
     reanalyse : callable, optional
-        ``reanalyse(beam) -> FlutterResult`` for the verification; default: exact modes (same number) and the
-        direct flutter point.
+        ``reanalyse(beam) -> FlutterResult`` for the verification; default: the analysis chain
+        (:func:`aero.analysis.analyse`, same number of modes and method ``result.method``, no diagram) over
+        ``0.1 .. 2`` times the target speed.
     """
     system = FlutterSystem(basis, section, result)
     v_ref = float(reference_speed if reference_speed is not None else result.speed)
@@ -105,14 +106,14 @@ def minimum_torsional_stiffness(basis, section, result, margin: float = 0.15, re
     v_nlp = float(xs[1 + system.index_speed])
     beam = basis.beam.with_(GJ=gj)
     if reanalyse is None:
-        from .flutter import FlutterModel, flutter
+        from .analysis import analyse
 
         def reanalyse(b):
-            model = FlutterModel.from_basis(b.modes(basis.n), section)
-            return flutter(model, method="casadi", speed_min=0.1 * target, speed_max=2.0 * target)
+            return analyse(b, section, modes=basis.n, method=result.method, speed_min=0.1 * target,
+                           speed_max=2.0 * target, curves=False).result
 
     check = reanalyse(beam)
     if not check.flutters:
-        raise FlutterError(f"re-analysis with GJ = {gj:.6g} N m^2 found no flutter up to {check.speed_max:.6g} m/s")
+        raise FlutterError(f"re-analysis with GJ = {gj:.6g} N m^2 found no flutter point: {check.message}")
     return MarginDesign(float(gj), gj0, target, v_nlp, float(check.speed), int(stats.get("iter_count", -1)),
                         str(stats.get("return_status")))

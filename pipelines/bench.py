@@ -128,10 +128,13 @@ def format_frequency_equation(result) -> str:
 def bench_flutter(beam, section, modes: int = 6, speeds: int = 200, speed_min: float = 20.0, speed_max: float = 300.0):
     """Time the CasADi flutter point, a p-k sweep over ``speeds`` speeds, and the whole chain.
 
-    The chain is: exact modes (certified) -> span integrals -> k-method seed -> direct flutter point. The
-    direct point is timed warm (solver built, seed given), as a user iterating on a design would run it.
+    The chain is the analysis chain of every command (:func:`aero.analysis.analyse` without the V-g diagram):
+    exact modes (certified) -> span integrals -> divergence -> stability check at ``speed_min`` -> k-method
+    seed -> direct flutter point. The direct point is timed warm (solver built, seed given), as a user
+    iterating on a design would run it.
     """
-    from aero.flutter import FlutterModel, flutter, k_sweep, pk_sweep
+    from aero.analysis import analyse
+    from aero.flutter import FlutterModel, k_sweep, pk_sweep
     from aero.flutter.direct import direct_flutter
 
     model = FlutterModel.from_basis(beam.modes(modes), section)
@@ -144,8 +147,8 @@ def bench_flutter(beam, section, modes: int = 6, speeds: int = 200, speed_min: f
     t_pk = time.perf_counter() - t0  # one run: seconds long
 
     def chain():
-        m = FlutterModel.from_basis(beam.modes(modes), section)
-        return flutter(m, method="casadi", speed_min=speed_min, speed_max=speed_max)
+        return analyse(beam, section, modes=modes, method="casadi", speed_min=speed_min, speed_max=speed_max,
+                       curves=False).result
 
     t_chain = _best_time(chain, min_total=0.5)
     t_seed = _best_time(lambda: k_sweep(model, speed_min, speed_max, points=100, refine=False), min_total=0.3)
@@ -165,7 +168,7 @@ def format_flutter(r) -> str:
         f"{'step':<58} {'time':>12}",
         f"{'CasADi direct flutter point (warm: Newton from the seed)':<58} {1e3 * r['direct']:>9.3f} ms",
         f"{'p-k sweep, ' + str(r['speeds']) + ' speeds, crossing refined':<58} {1e3 * r['pk']:>9.1f} ms",
-        f"{'whole chain: modes + integrals + k-seed + direct point':<58} {1e3 * r['chain']:>9.3f} ms",
+        f"{'whole chain (analyse): modes, integrals, divergence, k-seed, direct':<58} {1e3 * r['chain']:>9.3f} ms",
         f"{'  of which certified exact modes':<58} {1e3 * r['modes_time']:>9.3f} ms",
         f"{'  of which k-method seed (100 reduced frequencies)':<58} {1e3 * r['seed']:>9.3f} ms",
         "",
@@ -186,6 +189,7 @@ def bench_sweep(cases: int = 1000, workers: int | None = None, directory=None):
     import tempfile
     from pathlib import Path
 
+    from .errors import PipelineError
     from .store import file_sha256
     from .study import DATA_DIR, load_study
     from .sweep import run_sweep
@@ -206,7 +210,7 @@ def bench_sweep(cases: int = 1000, workers: int | None = None, directory=None):
         t0 = time.perf_counter()
         try:
             run_sweep(study, out, force=True, progress=False, chunk=16, **kw)
-        except Exception as exc:  # noqa: BLE001 - a missing or failing Dask is reported, not fatal
+        except (ImportError, OSError, PipelineError) as exc:  # a missing or failing Dask is reported, not fatal
             rows.append((label, None, f"unavailable: {exc}"))
             continue
         rows.append((label, cases / (time.perf_counter() - t0), file_sha256(out)))

@@ -81,14 +81,9 @@ def _flutter(args) -> int:
     from .study import load_study
 
     study = load_study(args.study)
-    fs = flutter_study(study, method=args.method)
-    r = fs.result
-    sens = None
-    if args.sensitivities or study.get("flutter", "sensitivities", False):
-        if r.flutters:
-            from aero.sensitivity import sensitivities
-
-            sens = sensitivities(fs.basis, fs.model.aero.section, r)
+    want = bool(args.sensitivities or study.get("flutter", "sensitivities", False))
+    fs = flutter_study(study, method=args.method, sensitivities=want)
+    r, sens = fs.result, fs.sensitivities
     if args.plot:
         from .figures import flutter_figure, save
 
@@ -96,12 +91,15 @@ def _flutter(args) -> int:
     vdiv = fs.divergence.speed if fs.divergence.diverges else None
     if args.json:
         out = {
+            "status": r.status,
+            "critical": r.critical,
+            "speed_range": list(r.speed_range),
             "flutter_speed": r.speed,
             "flutter_frequency": r.frequency,
             "reduced_frequency": r.reduced_frequency,
             "method": r.method,
             "modes": r.modes,
-            "divergence_speed": vdiv,
+            "divergence_speed": None if vdiv is None else float(vdiv),
             "sensitivities": {} if sens is None else {
                 p: {"flutter_speed": sens.flutter_speed[p], "flutter_frequency": sens.flutter_frequency[p]}
                 for p in sens.parameters
@@ -110,7 +108,7 @@ def _flutter(args) -> int:
         print(json.dumps(out))
         return 0
     print(f"{study.name}: {r.modes} exact modes, Theodorsen strip theory, rho = {fs.model.aero.section.density:.6g} kg/m^3, "
-          f"method {r.method}")
+          f"method {r.method}, speeds {r.speed_min:.6g} .. {r.speed_max:.6g} m/s")
     if r.flutters:
         print(f"flutter speed     {r.speed:.6f} m/s")
         print(f"flutter frequency {r.frequency:.6f} rad/s ({r.frequency / (2 * math.pi):.6f} Hz), "
@@ -120,6 +118,8 @@ def _flutter(args) -> int:
     else:
         print(r.message)
     print(f"divergence speed  {vdiv:.6f} m/s" if vdiv else "divergence speed  none")
+    if r.critical:
+        print(f"critical          {r.critical} (the first instability in the range searched)")
     if sens is not None:
         from aero.sensitivity import UNITS
 

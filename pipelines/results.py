@@ -247,6 +247,11 @@ class RunRecord:
             g.attrs[k] = v
 
 
+#: the stored record of a damping zero crossing (:class:`aero.flutter.Crossing`), field by field
+CROSSING_DTYPE = np.dtype([("speed", "<f8"), ("frequency", "<f8"), ("reduced_frequency", "<f8"), ("branch", "<i8"),
+                           ("destabilising", "?"), ("refined", "?")])
+
+
 def _write_flutter(g, r):
     nan = math.nan
     put(g, "speed", nan if r.speed is None else r.speed, "m/s", "flutter speed (NaN: no flutter up to speed_max)")
@@ -258,11 +263,16 @@ def _write_flutter(g, r):
     put(g, "participation", np.full(n, nan) if r.participation is None else r.participation, "-",
         "|q_i|^2 / sum |q|^2")
     g.attrs.update(flutters=bool(r.flutters), message=r.message, speed_max=float(r.speed_max),
+                   speed_min=float(r.speed_min), status=r.status, critical=r.critical or "",
                    residual=float(r.residual), modes=int(n))
-    cr = r.crossings
-    put(g, "crossings", np.array([[c.speed, c.frequency, c.reduced_frequency, c.branch, float(c.destabilising)]
-                                  for c in cr]).reshape(-1, 5),
-        "m/s, rad/s, -, -, -", "damping zero crossings: speed, frequency, k, branch, destabilising")
+    g.attrs.update(speed_min_units="m/s", speed_max_units="m/s")
+    put(g, "unstable_branches", np.asarray(r.unstable_branches, dtype=np.int64), "-",
+        "branches already unstable at speed_min (status 'unstable below speed_min')")
+    put(g, "crossings", np.array([tuple(getattr(c, f) for f in CROSSING_DTYPE.names) for c in r.crossings],
+                                 dtype=CROSSING_DTYPE),
+        "m/s, rad/s, -, -, -, -", "damping zero crossings, one record each: speed [m/s], frequency [rad/s], "
+        "reduced_frequency [-], branch, destabilising (onset), refined (solves the flutter equation; false: a "
+        "seed's interpolation)")
     if r.curves is not None:
         c = new_group(g, "curves")
         put(c, "speed", r.curves.speed, "m/s")

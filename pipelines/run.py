@@ -8,15 +8,11 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
-from aero.errors import FlutterError
-
 from .errors import StudyError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["FlutterStudy", "section_of", "flutter_study", "run_study"]
-
-DEFAULT_MODES = 6
+__all__ = ["FlutterStudy", "section_of", "flutter_study", "chain_options", "run_study"]
 
 
 @dataclass(frozen=True)
@@ -36,6 +32,8 @@ class FlutterStudy:
     sweep : aero.flutter.FlutterResult or None
         The sweep behind the V-g/V-f diagram: the p-k sweep that seeded the direct method (or the k-method
         result itself); None for the p-k method, whose result carries its curves.
+    sensitivities : aero.sensitivity.Sensitivities or None
+        When asked for and there is a flutter point.
     """
 
     basis: object
@@ -43,6 +41,7 @@ class FlutterStudy:
     divergence: object
     result: object
     sweep: object = None
+    sensitivities: object = None
 
 
 def section_of(study):
@@ -67,38 +66,32 @@ def section_of(study):
         raise StudyError(f"{name}: [aerodynamics] {exc}") from None
 
 
-def flutter_study(study, method: str | None = None, sweep: bool = True, basis=None) -> FlutterStudy:
-    """Run the flutter stages of ``study`` (method from the argument, else ``[flutter] method``, else casadi).
+def flutter_study(study, method: str | None = None, sweep: bool = True, basis=None,
+                  sensitivities: bool = False) -> FlutterStudy:
+    """Run the flutter stages of ``study`` through the one analysis chain, :func:`aero.analysis.analyse`.
 
+    The method comes from the argument, else ``[flutter] method``, else :data:`aero.analysis.DEFAULT_METHOD`;
     ``basis`` (the exact modes) is computed from the study unless given.
     """
-    from aero.divergence import divergence_speed
-    from aero.flutter import FlutterModel, flutter
+    return _analysis(study, method, sweep, basis, sensitivities)[0]
 
-    section = section_of(study)
-    n = study.get("flutter", "modes", DEFAULT_MODES)
-    method = method or study.get("flutter", "method", "casadi")
-    basis = basis if basis is not None else study.beam.modes(n)
-    model = FlutterModel.from_basis(basis, section)
-    div = divergence_speed(model.aero, basis)
-    vdiv = div.speed if div.diverges else None
-    vmax = study.get("flutter", "speed_max")
-    vmin = study.get("flutter", "speed_min")
-    curves = None
-    if method == "casadi" and sweep:
-        # the p-k sweep draws the V-g diagram and seeds the direct point
-        try:
-            curves = flutter(model, method="pk", speed_min=vmin, speed_max=vmax, points=80, divergence_speed=vdiv)
-        except FlutterError as exc:  # the diagram falls back to the k-method, which also seeds Newton
-            log.warning("p-k curves unavailable (%s); V-g diagram and seed from the k-method", exc)
-            curves = flutter(model, method="k", speed_min=vmin, speed_max=vmax, divergence_speed=vdiv)
-        result = flutter(model, method="casadi", speed_min=vmin, speed_max=vmax, divergence_speed=vdiv,
-                         seed=curves if curves.flutters else None)
-    else:
-        result = flutter(model, method=method, speed_min=vmin, speed_max=vmax, divergence_speed=vdiv)
-        if sweep and method == "k":
-            curves = result
-    return FlutterStudy(basis, model, div, result, curves)
+
+def _analysis(study, method, sweep, basis, sensitivities):
+    from aero.analysis import analyse
+
+    a = analyse(study.beam, section_of(study), **chain_options(study, method), curves=sweep, basis=basis,
+                sensitivities=sensitivities)
+    return FlutterStudy(a.basis, a.model, a.divergence, a.result, a.sweep, a.sensitivities), a
+
+
+def chain_options(study, method: str | None = None) -> dict:
+    """The analysis-chain options a study sets (``[flutter]`` modes, method, speed_min, speed_max); the chain's
+    own defaults fill the rest. ``method`` (the command line's) overrides the study's."""
+    from aero.analysis import DEFAULT_METHOD, DEFAULT_MODES
+
+    return {"modes": study.get("flutter", "modes", DEFAULT_MODES),
+            "method": method or study.get("flutter", "method", DEFAULT_METHOD),
+            "speed_min": study.get("flutter", "speed_min"), "speed_max": study.get("flutter", "speed_max")}
 
 
 def run_study(study, method: str | None = None, sensitivities: bool | None = None):
@@ -111,22 +104,15 @@ def run_study(study, method: str | None = None, sensitivities: bool | None = Non
 
     from .results import RunRecord
 
+    want = study.get("flutter", "sensitivities", False) if sensitivities is None else sensitivities
     times = {}
     t0 = time.perf_counter()
-    basis = study.beam.modes(study.get("flutter", "modes", DEFAULT_MODES))
+    basis = study.beam.modes(chain_options(study)["modes"])
     times["modes"] = time.perf_counter() - t0
     log.info("modes: %d certified in %.3f s", basis.n, times["modes"])
-    fs = sens = None
+    fs = None
     if study.tables.get("aerodynamics"):
-        t0 = time.perf_counter()
-        fs = flutter_study(study, method=method, basis=basis)
-        times["aerodynamics and flutter"] = time.perf_counter() - t0
+        fs, a = _analysis(study, method, True, basis, want)
+        times.update(a.times)
         log.info("flutter: %s", fs.result.message)
-        want = study.get("flutter", "sensitivities", False) if sensitivities is None else sensitivities
-        if want and fs.result.flutters:
-            from aero.sensitivity import sensitivities as flutter_sensitivities
-
-            t0 = time.perf_counter()
-            sens = flutter_sensitivities(basis, fs.model.aero.section, fs.result)
-            times["sensitivities"] = time.perf_counter() - t0
-    return RunRecord(study, basis, fs, sens, options=f"method={method}"), times
+    return RunRecord(study, basis, fs, None if fs is None else fs.sensitivities, options=f"method={method}"), times

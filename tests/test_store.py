@@ -157,9 +157,13 @@ def _same_result(stored, r):
     assert stored.speed_max == r.speed_max
     assert stored.residual == r.residual or (math.isnan(stored.residual) and math.isnan(r.residual))
     assert stored.message == r.message
-    cr = np.array([[c.speed, c.frequency, c.reduced_frequency, c.branch, float(c.destabilising)]
-                   for c in r.crossings]).reshape(-1, 5)
-    assert np.array_equal(stored.crossings, cr)
+    # crossings: one named record per aero.flutter.Crossing, field for field
+    assert stored.crossings.dtype.names == ("speed", "frequency", "reduced_frequency", "branch", "destabilising",
+                                            "refined")
+    assert len(stored.crossings) == len(r.crossings)
+    for rec, c in zip(stored.crossings, r.crossings):
+        assert tuple(rec[f].item() for f in stored.crossings.dtype.names) == (
+            c.speed, c.frequency, c.reduced_frequency, c.branch, c.destabilising, c.refined)
     if r.curves is None:
         assert stored.curves is None
     else:
@@ -254,6 +258,9 @@ def test_plain_types_only(run):
                 assert isinstance(tid, h5py.h5t.TypeCompoundID), name
                 assert [tid.get_member_name(i) for i in range(tid.get_nmembers())] == [b"r", b"i"]
                 assert all(tid.get_member_type(i).get_size() == 8 for i in range(2))
+            elif dt.names is not None:  # a named record (crossings): plain numeric and boolean fields only
+                assert all(dt.fields[f][0].kind in "fiub" for f in dt.names), f"{name}: {dt}"
+                assert isinstance(tid, h5py.h5t.TypeCompoundID), name
             else:
                 assert dt.kind in "fiubS", f"{name}: {dt}"
                 assert not isinstance(tid, (h5py.h5t.TypeVlenID, h5py.h5t.TypeReferenceID)), name

@@ -7,9 +7,9 @@ Unknowns ``x = (V, omega, Re q, Im q)`` (2n + 2 reals), equations (:mod:`aero.fl
 
 where ``r`` is the largest component of the seed eigenvector (from the p-k sweep). ``A(k)`` is built from the
 span integrals with Theodorsen's function in its CasADi form (:func:`aero.theodorsen.theodorsen_sx`), so the
-whole residual is one CasADi expression: Newton gets an exact Jacobian, and derivatives of the solution with
-respect to the parameters ``P = (omega_n, integrals, b, a, rho)`` follow from the implicit function theorem
-(:meth:`DirectFlutter.solve_with_parameters`).
+whole residual is one CasADi expression and Newton gets an exact Jacobian. (Derivatives of the flutter point with
+respect to the beam and section data, through the modes as well, are :mod:`aero.sensitivity`'s, by the implicit
+function theorem on the assembled exact system.)
 
 The solver is built once per model size (:class:`DirectFlutter`) and reused; a solve is a few Newton steps.
 """
@@ -22,7 +22,9 @@ import numpy as np
 from ..errors import FlutterError
 from ..strip import coefficient_parts
 from ..theodorsen import theodorsen_sx
-from .result import FlutterResult
+from dataclasses import replace
+
+from .result import Crossing, FlutterResult
 
 __all__ = ["DirectFlutter", "direct_flutter", "flutter_residual"]
 
@@ -103,9 +105,8 @@ def direct_flutter(model, seed: FlutterResult, tol: float = 1e-10) -> FlutterRes
     tol : float
         Required residual norm of the converged point [-].
     """
-    if not seed.flutters:
-        return FlutterResult("casadi", model.n, seed.speed_max, None, None, None, None, None, None,
-                             seed.crossings, None, seed.divergence_speed, message=seed.message)
+    if not seed.flutters:  # the seed's verdict ("no flutter up to speed_max" or "unstable below speed_min")
+        return replace(seed, method="casadi", curves=None)
     q = np.asarray(seed.vector, dtype=complex)
     ref = int(np.argmax(np.abs(q)))
     q = q / q[ref]
@@ -126,9 +127,14 @@ def direct_flutter(model, seed: FlutterResult, tol: float = 1e-10) -> FlutterRes
     for a in (vec, part):
         a.setflags(write=False)
     j = seed.branch
+    # the seed's onset crossing is replaced by the refined point; the others stay as the seed found them (each
+    # says whether it was refined)
+    point = Crossing(V, w, k, j, True, True)
+    crossings = tuple(point if c.destabilising and c.branch == j and c.speed == seed.speed else c
+                      for c in seed.crossings)
     return FlutterResult(
         "casadi", model.n, seed.speed_max, V, w, k, j, vec, part,
-        seed.crossings, None, seed.divergence_speed, r,
+        crossings, None, seed.divergence_speed, r, speed_min=seed.speed_min,
         message=f"flutter at V = {V:.6f} m/s, omega = {w:.6f} rad/s (k = {k:.6f}), branch {j + 1} "
         f"({model.labels[j]})",
     )

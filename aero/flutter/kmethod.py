@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from .result import Crossing, Curves, make_result
+from .result import Crossing, Curves, check_speed_range, make_result
 from .tracking import LOW_MAC, mac, match
 
 __all__ = ["k_sweep"]
@@ -42,8 +42,7 @@ def k_sweep(model, speed_min: float, speed_max: float, points: int = 400, diverg
     refine : bool
         Refine each crossing by Brent's method on k (default); else interpolate linearly (a seed).
     """
-    if not 0 < speed_min < speed_max:
-        raise ValueError(f"need 0 < speed_min < speed_max [m/s], got {speed_min!r}, {speed_max!r}")
+    check_speed_range(speed_min, speed_max)
     b, n = model.semi_chord, model.n
     k_hi = 1.5 * model.omega_n.max() * b / speed_min
     k_lo = 0.5 * model.omega_n.min() * b / speed_max
@@ -82,12 +81,12 @@ def k_sweep(model, speed_min: float, speed_max: float, points: int = 400, diverg
                 wf, vec = W[i, j] + t * (W[i + 1, j] - W[i, j]), ref
             vf = wf * b / kf
             if speed_min <= vf <= speed_max:
-                crossings.append((vf, wf, kf, j, bool(s[i + 1] > s[i]), vec))
-    crossings.sort(key=lambda c: c[0])
+                crossings.append((Crossing(float(vf), float(wf), float(kf), j, bool(s[i + 1] > s[i]), refine), vec))
+    crossings.sort(key=lambda c: c[0].speed)
     curves = Curves(speed=V, damping=G, frequency=W, reduced_frequency=np.repeat(ks[:, None], n, axis=1), mac=MAC,
                     low_mac=tuple(low))
     for a in (curves.speed, curves.damping, curves.frequency, curves.reduced_frequency, curves.mac):
         a.setflags(write=False)
-    cross = tuple(Crossing(c[0], c[1], c[2], c[3], c[4]) for c in crossings)
-    onset = next((c for c in crossings if c[4]), None)
+    cross = tuple(c for c, _ in crossings)
+    onset = next((c for c in crossings if c[0].destabilising), None)
     return make_result("k", model, speed_max, onset, cross, curves, divergence_speed)

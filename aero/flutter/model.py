@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ..errors import FlutterInputError
 from ..strip import GeneralisedAero
 
 __all__ = ["FlutterModel"]
@@ -47,7 +48,7 @@ class FlutterModel:
     def from_basis(cls, basis, section) -> "FlutterModel":
         """The model of a :class:`modal.basis.ModalBasis` (mass-normalised) on ``section``."""
         if basis.normalization != "mass":
-            raise ValueError(f"the flutter model needs mass-normalised modes, got normalization={basis.normalization!r}")
+            raise FlutterInputError(f"the flutter model needs mass-normalised modes, got normalization = {basis.normalization!r}")
         return cls(np.asarray(basis.omega), GeneralisedAero.from_basis(basis, section), tuple(basis.labels()))
 
     @property

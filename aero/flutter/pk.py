@@ -16,11 +16,11 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import FlutterError
+from ..errors import FlutterError, FlutterInputError
 from .result import Crossing, Curves, FlutterResult, make_result
 from .tracking import LOW_MAC, mac
 
-__all__ = ["pk_sweep", "pk_point"]
+__all__ = ["pk_sweep", "pk_point", "pk_damping"]
 
 
 def pk_point(model, speed: float, k0: float, vector, tol: float = 1e-13, max_iter: int = 60):
@@ -66,7 +66,8 @@ def pk_point(model, speed: float, k0: float, vector, tol: float = 1e-13, max_ite
     raise FlutterError(f"p-k iteration did not converge at V = {speed!r} m/s (k = {k!r})")
 
 
-def _damping(p) -> float:
+def pk_damping(p) -> float:
+    """Damping ``g = 2 Re p / Im p`` [-] of a p-k root; +-inf for a real root (a static instability if > 0)."""
     return 2.0 * p.real / p.imag if p.imag > 0 else (math.inf if p.real > 0 else -math.inf)
 
 
@@ -85,8 +86,8 @@ def pk_sweep(model, speeds, divergence_speed=None, refine: bool = True) -> Flutt
         Refine each damping crossing by root finding on V (default True).
     """
     V = np.asarray(speeds, dtype=float)
-    if V.ndim != 1 or V.size < 2 or np.any(V <= 0) or np.any(np.diff(V) <= 0):
-        raise ValueError("speeds must be an increasing array of at least two airspeeds > 0 [m/s]")
+    if V.ndim != 1 or V.size < 2 or not np.all(np.isfinite(V)) or np.any(V <= 0) or np.any(np.diff(V) <= 0):
+        raise FlutterInputError("speeds must be an increasing array of at least two finite airspeeds > 0 [m/s]")
     n, b = model.n, model.semi_chord
     P = np.empty((V.size, n), dtype=complex)
     K = np.empty((V.size, n))
@@ -103,7 +104,7 @@ def pk_sweep(model, speeds, divergence_speed=None, refine: bool = True) -> Flutt
             if i and m < LOW_MAC:
                 low.append((i, j))
         prev_vec, prev_k = vectors[i], K[i]
-    g = np.array([[_damping(p) for p in row] for row in P])
+    g = np.array([[pk_damping(p) for p in row] for row in P])
     freq = P.imag
     crossings = []
     for j in range(n):
@@ -117,7 +118,7 @@ def pk_sweep(model, speeds, divergence_speed=None, refine: bool = True) -> Flutt
 
                 def gfun(v, j=j, state=state):
                     p, vec, k, _ = pk_point(model, v, state["k"], state["vec"])
-                    return _damping(p)
+                    return pk_damping(p)
 
                 vf = brentq(gfun, V[i], V[i + 1], xtol=1e-13 * V[i + 1], rtol=4 * np.finfo(float).eps)
                 p, vec, k, _ = pk_point(model, vf, K[i, j], vectors[i, :, j])
@@ -125,14 +126,14 @@ def pk_sweep(model, speeds, divergence_speed=None, refine: bool = True) -> Flutt
                 t = s[i] / (s[i] - s[i + 1])
                 vf = V[i] + t * (V[i + 1] - V[i])
                 p, vec, k = P[i, j] + t * (P[i + 1, j] - P[i, j]), vectors[i, :, j], K[i, j]
-            crossings.append((vf, float(p.imag), k, j, bool(up), vec))
-    crossings.sort(key=lambda c: c[0])
+            crossings.append((Crossing(float(vf), float(p.imag), float(k), j, bool(up), refine), vec))
+    crossings.sort(key=lambda c: c[0].speed)
     curves = Curves(
         speed=np.repeat(V[:, None], n, axis=1), damping=g, frequency=freq, reduced_frequency=K, mac=MAC,
         low_mac=tuple(low),
     )
     for a in (curves.speed, curves.damping, curves.frequency, curves.reduced_frequency, curves.mac):
         a.setflags(write=False)
-    cross = tuple(Crossing(c[0], c[1], c[2], c[3], c[4]) for c in crossings)
-    onset = next((c for c in crossings if c[4]), None)
+    cross = tuple(c for c, _ in crossings)
+    onset = next((c for c in crossings if c[0].destabilising), None)
     return make_result("pk", model, V[-1], onset, cross, curves, divergence_speed)

@@ -1,0 +1,161 @@
+"""The one analysis chain: beam -> exact modes -> generalised matrices -> divergence -> flutter -> sensitivities.
+
+Every command that analyses a wing (``aeromodal flutter``, ``run``, ``sweep``, ``bench`` and the design
+re-analysis of :mod:`aero.design`) calls :func:`analyse`, so they share one set of defaults and give the same
+answer for the same data. Each stage takes the previous stage's typed object; nothing here does I/O.
+
+Defaults
+--------
+* ``modes = DEFAULT_MODES`` (6) exact modes, at most :data:`MAX_MODES`;
+* ``method = "casadi"``: the direct flutter point, seeded by the p-k sweep of the V-g diagram when ``curves``
+  is true (:data:`CURVE_POINTS` speeds), else by a k-method sweep (cheaper; both sweeps solve the same
+  equation at the flutter point, so Newton converges to the same point);
+* the speed range of :func:`aero.flutter.speed_range` (``speed_max`` 1.5 x the divergence speed, ``speed_min``
+  near zero), whose lower end is checked to be stable.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+from .errors import FlutterError, FlutterInputError
+
+log = logging.getLogger(__name__)
+
+__all__ = ["Analysis", "analyse", "DEFAULT_MODES", "MAX_MODES", "DEFAULT_METHOD", "CURVE_POINTS"]
+
+#: exact modes of a flutter analysis unless a study says otherwise
+DEFAULT_MODES = 6
+#: the most modes a flutter analysis accepts. The p-k diagram costs O(n^4) (n roots of dense n x n eigenproblems
+#: at every speed) and the sensitivity system grows faster still; 6-24 modes converge Goland's flutter speed to
+#: 1e-3 ... 1e-8 (docs/flutter.md); at 30 modes the p-k diagram alone takes about a minute on one core.
+MAX_MODES = 30
+#: the flutter solver unless a study or the command line says otherwise
+DEFAULT_METHOD = "casadi"
+#: speeds of the p-k sweep behind the V-g / V-f diagram (and the direct method's seed)
+CURVE_POINTS = 80
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """What the analysis chain computed for one wing.
+
+    Attributes
+    ----------
+    basis : modal.basis.ModalBasis
+        The exact modes (mass-normalised, certified).
+    model : aero.flutter.FlutterModel
+        Generalised matrices.
+    divergence : aero.divergence.Divergence
+        Static divergence.
+    result : aero.flutter.FlutterResult
+        The flutter search by the requested method, with its speed range and status.
+    sweep : aero.flutter.FlutterResult or None
+        The sweep behind the V-g/V-f diagram: the p-k sweep that seeded the direct method, or the k-method
+        result itself; None for the p-k method (its result carries its curves) and when ``curves`` was false.
+    sensitivities : aero.sensitivity.Sensitivities or None
+        dV_f/dp and domega_f/dp when asked for and there is a flutter point.
+    times : Mapping
+        Wall time of each stage [s]: "modes" (when computed here), "aerodynamics and flutter",
+        "sensitivities" (when computed).
+    """
+
+    basis: object
+    model: object
+    divergence: object
+    result: object
+    sweep: object = None
+    sensitivities: object = None
+    times: object = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def divergence_speed(self) -> float | None:
+        """Static divergence speed [m/s], or None (no divergence)."""
+        return float(self.divergence.speed) if self.divergence.diverges else None
+
+    @property
+    def critical(self) -> str | None:
+        """``"flutter"`` or ``"divergence"``, whichever comes first in the range searched (None: neither)."""
+        return self.result.critical
+
+
+def validate_modes(modes) -> int:
+    """``modes`` as an int in ``1 .. MAX_MODES``; :class:`~aero.errors.FlutterInputError` otherwise."""
+    import numbers
+
+    if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
+        raise FlutterInputError(f"modes must be a whole number 1 .. {MAX_MODES}, got {modes!r}")
+    if not 1 <= modes <= MAX_MODES:
+        raise FlutterInputError(f"modes = {int(modes)}: a flutter analysis takes 1 .. {MAX_MODES} modes (the p-k "
+                                "diagram costs O(n^4))")
+    return int(modes)
+
+
+def analyse(beam, section, modes: int = DEFAULT_MODES, method: str = DEFAULT_METHOD, speed_min: float | None = None,
+            speed_max: float | None = None, curves: bool = True, sensitivities: bool = False,
+            basis=None) -> Analysis:
+    """Analyse one wing: exact modes, generalised matrices, divergence, flutter and (optionally) sensitivities.
+
+    Parameters
+    ----------
+    beam : modal.CantileverBeam
+        The structure (SI units).
+    section : aero.section.Section
+        Semichord [m], elastic axis [semichords aft of mid-chord] and air density [kg/m^3].
+    modes : int
+        Number of exact modes, 1 .. :data:`MAX_MODES`.
+    method : str
+        ``"casadi"`` (direct Newton), ``"pk"`` or ``"k"`` (:data:`aero.flutter.METHODS`).
+    speed_min, speed_max : float, optional
+        Airspeed range [m/s] (defaults: :func:`aero.flutter.speed_range`).
+    curves : bool
+        Compute the sweep behind the V-g/V-f diagram (for ``"casadi"`` it also seeds Newton). The flutter point
+        does not depend on it beyond round-off.
+    sensitivities : bool
+        Also compute dV_f/dp and domega_f/dp (:func:`aero.sensitivity.sensitivities`) when there is flutter.
+    basis : modal.basis.ModalBasis, optional
+        Modes already computed for ``beam`` (then ``modes`` is not used).
+    """
+    from .divergence import divergence_speed
+    from .flutter import METHODS, FlutterModel, flutter
+
+    if method not in METHODS:
+        raise FlutterInputError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
+    times = {}
+    if basis is None:
+        t0 = time.perf_counter()
+        basis = beam.modes(validate_modes(modes))
+        times["modes"] = time.perf_counter() - t0
+    else:
+        validate_modes(basis.n)
+    t0 = time.perf_counter()
+    model = FlutterModel.from_basis(basis, section)
+    div = divergence_speed(model.aero, basis)
+    vdiv = float(div.speed) if div.diverges else None
+    sweep = None
+    if method == "casadi" and curves:
+        # the p-k sweep draws the V-g diagram and seeds the direct point
+        try:
+            sweep = flutter(model, method="pk", speed_min=speed_min, speed_max=speed_max, points=CURVE_POINTS,
+                            divergence_speed=vdiv)
+        except FlutterError as exc:  # a p-k iteration that does not converge: the k-method draws and seeds instead
+            log.warning("p-k curves unavailable (%s); V-g diagram and seed from the k-method", exc)
+            sweep = flutter(model, method="k", speed_min=speed_min, speed_max=speed_max, divergence_speed=vdiv)
+        result = flutter(model, method="casadi", speed_min=speed_min, speed_max=speed_max, divergence_speed=vdiv,
+                         seed=sweep)
+    else:
+        result = flutter(model, method=method, speed_min=speed_min, speed_max=speed_max, divergence_speed=vdiv)
+        if curves and method == "k":
+            sweep = result
+    times["aerodynamics and flutter"] = time.perf_counter() - t0
+    sens = None
+    if sensitivities and result.flutters:
+        from .sensitivity import sensitivities as flutter_sensitivities
+
+        t0 = time.perf_counter()
+        sens = flutter_sensitivities(basis, section, result)
+        times["sensitivities"] = time.perf_counter() - t0
+    return Analysis(basis, model, div, result, sweep, sens, MappingProxyType(times))
