@@ -32,7 +32,7 @@ import scipy.linalg
 
 from .errors import FrequencyRequestError, StationError
 from .frequencies import Spectrum, validate_request_count
-from .shapes import ModeCoefficients, evaluate, stable_coefficients
+from .shapes import ModeCoefficients, evaluate, evaluate_orders, stable_coefficients
 
 __all__ = ["ModalBasis", "Resultants", "NORMALIZATIONS", "mode_sign_convention", "gauss_legendre"]
 
@@ -127,7 +127,7 @@ class ModalBasis:
         Ht, Pt = evaluate(raw, np.array([1.0]))
         sign = mode_sign_convention(Ht[:, 0], Pt[:, 0], beam.radius_of_gyration)
         raw = raw.scaled(sign)
-        M = _mass_matrix(beam, raw, order)
+        M, Kb, Kt = _quadrature(beam, raw, order)
         if normalization == "mass":
             factor = 1.0 / np.sqrt(np.diag(M))
         else:
@@ -135,8 +135,10 @@ class ModalBasis:
             dom = np.where(np.abs(Ht[:, 0]) / beam.radius_of_gyration >= np.abs(Pt[:, 0]), Ht[:, 0], Pt[:, 0])
             factor = 1.0 / dom
         shapes = raw.scaled(factor)
-        M = M * np.outer(factor, factor)
-        K, energy = _stiffness_matrix(beam, shapes, order)
+        ff = np.outer(factor, factor)
+        M, Kb, Kt = M * ff, Kb * ff, Kt * ff
+        K = Kb + Kt
+        energy = 0.5 * np.stack([np.diag(Kb), np.diag(Kt)], axis=1)
         for a in (M, K, energy):
             a.setflags(write=False)
         return cls(beam, spectrum, shapes, normalization, M, K, order, energy)
@@ -214,10 +216,7 @@ def _separate_repeated(beam, raw, order):
     groups = _repeats(raw.omega)
     if not groups:
         return raw
-    M = _mass_matrix(beam, raw, order)
-    xi, w = _gauss(order, beam.L)
-    H2, _ = evaluate(raw, xi, 2)
-    Kb = beam.EI * (H2 * w) @ H2.T
+    M, Kb, _ = _quadrature(beam, raw, order)
     c = raw.coefficients.copy()
     for i, g in groups:
         idx = slice(i, i + g)
@@ -245,21 +244,31 @@ def _gauss(order, L):
     return xi, w * L  # nodes on xi in [0, 1], weights for dy
 
 
-def _mass_matrix(beam, shapes, order):
-    xi, w = _gauss(order, beam.L)
-    H, Psi = evaluate(shapes, xi)
+_CHUNK = 256  # quadrature nodes per block: bounds the memory to a few (n, _CHUNK) arrays
+
+
+def _quadrature(beam, shapes, order):
+    """Generalised mass ``M`` and the bending and torsion parts of ``K`` (module docstring), each (n, n).
+
+    The mass form is written as ``m (H - x_alpha Psi)^2 + c I_alpha Psi^2`` (c of eq. 10, > 0), so each
+    matrix is a sum of Gram products ``X X^T`` of the shapes scaled by the square roots of the (positive)
+    Gauss weights: symmetric by construction, half the products of the expanded form, evaluated block by
+    block of nodes so that memory stays O(n) per node.
+    """
+    xi_all, w_all = _gauss(order, beam.L)
+    n = shapes.omega.size
     m, I, x = beam.m, beam.I_alpha, beam.x_alpha
-    Hw, Pw = H * w, Psi * w
-    M = m * Hw @ H.T - m * x * (Hw @ Psi.T + Pw @ H.T) + I * Pw @ Psi.T
-    return 0.5 * (M + M.T)
-
-
-def _stiffness_matrix(beam, shapes, order):
-    xi, w = _gauss(order, beam.L)
-    H2, _ = evaluate(shapes, xi, 2)
-    _, P1 = evaluate(shapes, xi, 1)
-    Kb = beam.EI * (H2 * w) @ H2.T
-    Kt = beam.GJ * (P1 * w) @ P1.T
-    K = Kb + Kt
-    energy = 0.5 * np.stack([np.diag(Kb), np.diag(Kt)], axis=1)
-    return 0.5 * (K + K.T), energy
+    M = np.zeros((n, n))
+    Kb = np.zeros((n, n))
+    Kt = np.zeros((n, n))
+    for s0 in range(0, xi_all.size, _CHUNK):
+        xi, sw = xi_all[s0:s0 + _CHUNK], np.sqrt(w_all[s0:s0 + _CHUNK])
+        (H, Psi), (_, P1), (H2, _) = evaluate_orders(shapes, xi, (0, 1, 2))
+        G = (H - x * Psi) * sw
+        P = Psi * sw
+        M += m * (G @ G.T) + (I * beam.c) * (P @ P.T)
+        B2 = H2 * sw
+        Kb += beam.EI * (B2 @ B2.T)
+        T1 = P1 * sw
+        Kt += beam.GJ * (T1 @ T1.T)
+    return M, Kb, Kt

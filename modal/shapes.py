@@ -26,16 +26,20 @@ S(1) = 0); torque ``T = GJ Psi'`` [N m] (eq. 22).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ._fastmath import sincos
+from ._jit import HAVE_NUMBA, njit, prange
 from .roots import characteristic_roots
 
 __all__ = [
     "ModeCoefficients",
     "stable_coefficients",
     "evaluate",
+    "evaluate_orders",
     "explicit_ratios",
     "explicit_shape",
     "numeric_ratios",
@@ -169,14 +173,96 @@ def stable_coefficients(beam, omega) -> ModeCoefficients:
 
 def evaluate(modes: ModeCoefficients, xi, order: int = 0):
     """``d^order/dy^order`` of H [m/m^order] and Psi [rad/m^order] at ``xi = y/L``: arrays (n, len(xi))."""
+    return evaluate_orders(modes, xi, (int(order),))[0]
+
+
+def evaluate_orders(modes: ModeCoefficients, xi, orders):
+    """:func:`evaluate` for several derivative orders from one evaluation of the basis functions.
+
+    The d-th derivative of each basis function is a power of its root times the function itself or its
+    partner (``cos(r xi + d pi/2)``, ``sin(r xi + d pi/2)``), so the exponentials and trigonometric functions
+    are evaluated once for all orders, and the mode shapes are summed term by term (no (n, 6, len(xi)) array).
+    Returns a list of ``(H, Psi)``, one per order.
+    """
     xi = np.atleast_1d(np.asarray(xi, dtype=float))
-    f = _basis_derivatives(modes.wavenumbers, xi, order)  # (n, 6, len)
+    k = modes.wavenumbers
+    if HAVE_NUMBA:
+        orders_arr = np.array([int(d) for d in orders], dtype=np.int64)
+        out_h = np.empty((orders_arr.size, k.shape[0], xi.size))
+        out_p = np.empty_like(out_h)
+        dirs = np.ascontiguousarray(modes.direction[:, _ROOT_OF, :] * modes.coefficients[:, :, None])  # (n, 6, 2)
+        _orders_kernel(np.ascontiguousarray(k), dirs, np.ascontiguousarray(xi), orders_arr, out_h, out_p)
+        res = []
+        for i, d in enumerate(orders_arr):
+            scale = modes.length ** (-int(d))
+            res.append((out_h[i] * (modes.radius_of_gyration * scale), out_p[i] * scale))
+        return res
+    al, be, ga = (k[:, i, None] for i in range(3))
+    x = xi[None, :]
+    base = (np.exp(-al * x), np.exp(-al * (1.0 - x)), np.cos(be * x), np.sin(be * x), np.cos(ga * x),
+            np.sin(ga * x))
     p = modes.direction[:, _ROOT_OF, 0] * modes.coefficients  # (n, 6)
     q = modes.direction[:, _ROOT_OF, 1] * modes.coefficients
-    scale = modes.length ** (-order)
-    H = np.einsum("nj,njx->nx", p, f) * (modes.radius_of_gyration * scale)
-    Psi = np.einsum("nj,njx->nx", q, f) * scale
-    return H, Psi
+    out = []
+    for d in orders:
+        d = int(d)
+        # (function index, sign) of d/dxi^d of each basis function: cos -> -sin -> -cos -> sin -> cos, ...
+        cs = [(0, 1.0), (1, -1.0), (0, -1.0), (1, 1.0)][d % 4]  # cos(r xi + d pi/2) in terms of (cos, sin)
+        sn = [(1, 1.0), (0, 1.0), (1, -1.0), (0, -1.0)][d % 4]  # sin(r xi + d pi/2)
+        weights = (
+            (0, (-al) ** d),
+            (1, al**d),
+            (2 + cs[0], cs[1] * be**d),
+            (2 + sn[0], sn[1] * be**d),
+            (4 + cs[0], cs[1] * ga**d),
+            (4 + sn[0], sn[1] * ga**d),
+        )
+        H = np.zeros((k.shape[0], xi.size))
+        Psi = np.zeros_like(H)
+        for j, (f, w) in enumerate(weights):
+            H += (p[:, j, None] * w) * base[f]
+            Psi += (q[:, j, None] * w) * base[f]
+        scale = modes.length ** (-d)
+        out.append((H * (modes.radius_of_gyration * scale), Psi * scale))
+    return out
+
+
+@njit(parallel=True)
+def _orders_kernel(k, dirs, xi, orders, out_h, out_p):
+    """Compiled :func:`evaluate_orders` (unscaled): one pass per (mode, node), all orders from one set of
+    exponentials and sine-cosine pairs."""
+    n = k.shape[0]
+    for i in prange(n):
+        al, be, ga = k[i, 0], k[i, 1], k[i, 2]
+        for j in range(xi.shape[0]):
+            x = xi[j]
+            e1 = math.exp(-al * x)
+            e2 = math.exp(-al * (1.0 - x))
+            sb, cb = sincos(be * x)
+            sg, cg = sincos(ga * x)
+            for o in range(orders.shape[0]):
+                d = orders[o]
+                r = d % 4
+                # cos(t + d pi/2) and sin(t + d pi/2) from (cos t, sin t)
+                if r == 0:
+                    c_b, s_b, c_g, s_g = cb, sb, cg, sg
+                elif r == 1:
+                    c_b, s_b, c_g, s_g = -sb, cb, -sg, cg
+                elif r == 2:
+                    c_b, s_b, c_g, s_g = -cb, -sb, -cg, -sg
+                else:
+                    c_b, s_b, c_g, s_g = sb, -cb, sg, -cg
+                pa, pb, pg = (-al) ** d, be**d, ga**d
+                f0 = pa * e1
+                f1 = al**d * e2
+                f2 = pb * c_b
+                f3 = pb * s_b
+                f4 = pg * c_g
+                f5 = pg * s_g
+                out_h[o, i, j] = (dirs[i, 0, 0] * f0 + dirs[i, 1, 0] * f1 + dirs[i, 2, 0] * f2 + dirs[i, 3, 0] * f3
+                                  + dirs[i, 4, 0] * f4 + dirs[i, 5, 0] * f5)
+                out_p[o, i, j] = (dirs[i, 0, 1] * f0 + dirs[i, 1, 1] * f1 + dirs[i, 2, 1] * f2 + dirs[i, 3, 1] * f3
+                                  + dirs[i, 4, 1] * f4 + dirs[i, 5, 1] * f5)
 
 
 # ------------------------------------------------------------------------------- the paper's explicit form

@@ -103,3 +103,26 @@ def test_numeric_ratios_scalar_and_array(banerjee_wing, wing_omega):
     one = numeric_ratios(banerjee_wing, wing_omega[2])
     many = numeric_ratios(banerjee_wing, wing_omega[:4])
     np.testing.assert_allclose(np.reshape(one, -1), many[2], rtol=1e-13)
+
+
+def test_evaluate_orders_compiled_and_numpy_agree_with_the_derivative_basis(goland_wing, monkeypatch):
+    """The shared-trigonometry evaluation (compiled, and its numpy fallback) against the six basis functions
+    differentiated one by one (_basis_derivatives, eq. 15-17 with cos(r xi + d pi/2)), to round-off."""
+    import modal.shapes as sh
+
+    c = sh.stable_coefficients(goland_wing, goland_wing.natural_frequencies(120).omega)
+    xi = np.linspace(0.0, 1.0, 101)
+    orders = (0, 1, 2, 3)
+    compiled = sh.evaluate_orders(c, xi, orders)
+    monkeypatch.setattr(sh, "HAVE_NUMBA", False)
+    plain = sh.evaluate_orders(c, xi, orders)
+    p = c.direction[:, sh._ROOT_OF, 0] * c.coefficients
+    q = c.direction[:, sh._ROOT_OF, 1] * c.coefficients
+    for d, (Hc, Pc), (Hp, Pp) in zip(orders, compiled, plain):
+        f = sh._basis_derivatives(c.wavenumbers, xi, d)
+        H = np.einsum("nj,njx->nx", p, f) * c.radius_of_gyration / c.length**d
+        P = np.einsum("nj,njx->nx", q, f) / c.length**d
+        for got in (Hc, Hp):  # tolerance: the phase shift d pi/2 rounds the argument (~eps * r * d)
+            assert np.max(np.abs(got - H)) <= 1e-12 * np.max(np.abs(H))
+        for got in (Pc, Pp):
+            assert np.max(np.abs(got - P)) <= 1e-12 * np.max(np.abs(P))
