@@ -8,13 +8,14 @@
   (``--method casadi|pk|k``) are among the option's choices; every ``make TARGET`` names a Makefile target;
 - every fenced ```toml block is valid TOML;
 - every dotted name of the API in an inline code span (``pipelines.load``, ``aero.theodorsen.theodorsen``)
-  resolves to a module attribute.
+  resolves to a module attribute, and the argument names of a documented call are parameters of it.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import re
 import shutil
 import tomllib
@@ -77,9 +78,16 @@ def _snippets(kind: str):
                 out += [pytest.param(c, id=f"{_rel(path)}:{n}") for c in INLINE.findall(text)
                         if c.startswith(("aeromodal ", "make "))]
         elif kind == "api":
-            for n, text in prose:
-                out += [pytest.param(c, id=f"{_rel(path)}:{n}:{c}") for c in INLINE.findall(text)
-                        if API_NAME.match(c)]
+            # spans may wrap onto the next line: search the prose as one text, a span joined with spaces
+            text = "\n".join(t for _, t in prose)
+            starts = [0]
+            for _, t in prose:
+                starts.append(starts[-1] + len(t) + 1)
+            for m in re.finditer(r"`([^`]+)`", text):
+                span = re.sub(r"\s*\n\s*", " ", m.group(1))
+                n = prose[max(i for i, st in enumerate(starts[:-1]) if st <= m.start())][0]
+                if API_NAME.match(span):
+                    out.append(pytest.param(span, id=f"{_rel(path)}:{n}:{span.split('(')[0]}"))
     return out
 
 
@@ -174,6 +182,16 @@ def test_documented_api_name_exists(name):
     for attr in parts[k:]:
         assert hasattr(obj, attr), f"`{name}`: {'.'.join(parts[:k])} has no attribute {attr!r}"
         obj = getattr(obj, attr)
+    # a documented call: every argument written as a name (``path``, ``stations=None``) is a parameter of it;
+    # placeholders such as OUT.h5 are not names and are not checked
+    call = re.match(r"^[\w.]+\((.*)\)$", name)
+    if call and call.group(1).strip():
+        parameters = inspect.signature(obj).parameters
+        for argument in call.group(1).split(","):
+            m = re.fullmatch(r"\s*([A-Za-z_]\w*)\s*(=.*)?", argument)
+            if m:
+                assert m.group(1) in parameters, f"`{name}`: {dotted} has no parameter {m.group(1)!r} " \
+                                                 f"(its signature: {inspect.signature(obj)})"
 
 
 def test_import_pipelines_is_cheap_and_exports_the_documented_readers():
