@@ -1,15 +1,27 @@
-"""Atomic file output: write beside the target, then rename, so a target is never half-written."""
+"""Atomic file output: write beside the target, then rename, so a target is never half-written.
+
+Temporary files are named ``.NAME.<host>.<pid>.<random>.part`` (``NAME`` the target's file name, ``<host>`` this
+machine's host name with every character other than letters, digits and ``-`` replaced by ``_``, ``<pid>`` the
+writing process). A process killed outright (SIGKILL, power loss) cannot delete its temporary file; the next
+:func:`atomic_path` for the same target removes such a file when its host is this host and its process no longer
+exists. Files of live processes, of other hosts, of other targets, and names of any other form are never touched.
+"""
 
 from __future__ import annotations
 
 import os
+import re
+import socket
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["atomic_path", "check_target", "check_directory"]
+__all__ = ["atomic_path", "check_target", "check_directory", "stale_temporaries", "temporary_prefix"]
+
+_WRITABLE = os.W_OK | os.X_OK  # a directory one can create and rename files in
 
 
 def _umask() -> int:
@@ -18,39 +30,164 @@ def _umask() -> int:
     return mask
 
 
-def check_target(target, force: bool) -> None:
-    """Raise :class:`OutputError` unless ``target`` can be (over)written: its directory exists, it is not a
-    directory, and it does not exist unless ``force``."""
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9-]", "_", socket.gethostname()) or "_"
+
+
+def temporary_prefix(target) -> str:
+    """The file-name prefix of this process's temporary files for ``target``: ``.NAME.<host>.<pid>.``."""
+    return f".{Path(target).name}.{_host()}.{os.getpid()}."
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    except (OverflowError, ValueError):  # not a pid this system can have: not ours to judge, keep the file
+        return True
+    return True
+
+
+def stale_temporaries(target) -> list[Path]:
+    """Temporary files of ``target`` left by dead processes of this host (see the module docstring)."""
     target = Path(target)
     parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise OutputError(f"cannot write {str(target)!r}: directory {str(parent)!r} does not exist")
-    if target.is_dir():
-        raise OutputError(f"cannot write {str(target)!r}: it is a directory; give a file name")
-    if target.exists() and not force:
-        raise OutputError(f"{str(target)!r} exists; pass --force to overwrite it")
+    pattern = re.compile(rf"^\.{re.escape(target.name)}\.(?P<host>[A-Za-z0-9_-]+)\.(?P<pid>[0-9]+)\.[a-z0-9_]+\.part$")
+    host, me = _host(), os.getpid()
+    out = []
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return out
+    for entry in entries:
+        m = pattern.match(entry.name)
+        if m is None or m["host"] != host:
+            continue
+        pid = int(m["pid"])
+        if pid == me or pid <= 0 or _pid_alive(pid):
+            continue
+        try:
+            if not stat.S_ISREG(entry.stat(follow_symlinks=False).st_mode):
+                continue
+        except OSError:
+            continue
+        out.append(Path(entry.path))
+    return sorted(out)
 
 
-def check_directory(path) -> None:
-    """Raise :class:`OutputError` if ``path`` exists and is not a directory (figures go into directories)."""
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise OutputError(f"cannot write figures into {str(p)!r}: it is a file, not a directory")
+def _remove_stale(target) -> None:
+    for p in stale_temporaries(target):
+        try:
+            p.unlink()
+        except OSError:  # gone already, or not ours to delete after all: leave it
+            pass
 
 
-@contextmanager
-def atomic_path(target, force: bool = True):
-    """Yield a temporary path beside ``target``; on success rename it onto ``target``, on failure delete it.
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return a.resolve() == b.resolve()
 
-    With ``force=False`` an existing ``target`` is an :class:`OutputError` (nothing is overwritten).
+
+def check_target(target, force: bool, inputs=()) -> None:
+    """Raise :class:`OutputError` unless ``target`` can be (over)written.
+
+    Parameters
+    ----------
+    target : path-like
+        The output file [path].
+    force : bool
+        Whether an existing ``target`` may be replaced.
+    inputs : iterable of path-like, optional
+        Files the command reads (the study and its includes, the result file being exported) [path]. The
+        target may never be one of them, even with ``force`` (same path, symlink or hard link).
+
+    Checks, before any work: the directory exists and is writable (and searchable), ``target`` is not a
+    directory, not one of ``inputs``, does not exist unless ``force``, and is itself writable if it exists.
     """
     target = Path(target)
     parent = target.parent if str(target.parent) else Path(".")
-    check_target(target, force)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=parent)
-    os.close(fd)
-    os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result gets the user's usual permissions
+    if not parent.is_dir():
+        if parent.exists():
+            raise OutputError(f"cannot write {str(target)!r}: {str(parent)!r} is not a directory")
+        raise OutputError(f"cannot write {str(target)!r}: directory {str(parent)!r} does not exist")
+    if target.is_dir():
+        raise OutputError(f"cannot write {str(target)!r}: it is a directory; give a file name")
+    if target.exists():
+        for p in inputs:
+            if p is not None and Path(p).exists() and _same_file(target, Path(p)):
+                raise OutputError(f"cannot write {str(target)!r}: it is the input file {str(p)!r} of this command, "
+                                  f"which would be destroyed; choose another output file")
+    if not os.access(parent, _WRITABLE):
+        raise OutputError(f"cannot write {str(target)!r}: directory {str(parent)!r} is not writable "
+                          f"(permission denied); choose another output directory")
+    if target.exists():
+        if not force:
+            raise OutputError(f"{str(target)!r} exists; pass --force to overwrite it")
+        if not os.access(target, os.W_OK):
+            raise OutputError(f"cannot overwrite {str(target)!r}: the file is read-only (permission denied); "
+                              f"make it writable or choose another output file")
+
+
+def check_directory(path, purpose: str = "figures") -> None:
+    """Raise :class:`OutputError` unless files can be written into directory ``path`` (created if missing).
+
+    Parameters
+    ----------
+    path : path-like
+        The directory [path].
+    purpose : str
+        What goes into it, for the message ("figures", "the cache", ...).
+
+    ``path`` must not be a file; if it exists it must be writable, else its nearest existing ancestor must be a
+    writable directory (so that it can be created).
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"cannot write {purpose} into {str(p)!r}: it is a file, not a directory")
+    if p.is_dir():
+        if not os.access(p, _WRITABLE):
+            raise OutputError(f"cannot write {purpose} into {str(p)!r}: the directory is not writable "
+                              f"(permission denied); choose another directory")
+        return
+    ancestor = p.absolute().parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise OutputError(f"cannot create {str(p)!r} for {purpose}: {str(ancestor)!r} is a file, not a directory")
+    if not os.access(ancestor, _WRITABLE):
+        raise OutputError(f"cannot create {str(p)!r} for {purpose}: directory {str(ancestor)!r} is not writable "
+                          f"(permission denied); choose another directory")
+
+
+@contextmanager
+def atomic_path(target, force: bool = True, inputs=()):
+    """Yield a temporary path beside ``target``; on success rename it onto ``target``, on failure delete it.
+
+    Parameters
+    ----------
+    target : path-like
+        The final file [path].
+    force : bool
+        With ``False`` an existing ``target`` is an :class:`OutputError` (nothing is overwritten).
+    inputs : iterable of path-like, optional
+        Files the target may not be (:func:`check_target`) [path].
+
+    The temporary file is ``.NAME.<host>.<pid>.<random>.part``; stale ones of dead processes of this host for
+    the same target are removed first (module docstring).
+    """
+    target = Path(target)
+    parent = target.parent if str(target.parent) else Path(".")
+    check_target(target, force, inputs)
+    _remove_stale(target)
+    fd, tmp = tempfile.mkstemp(prefix=temporary_prefix(target), suffix=".part", dir=parent)
     try:
+        os.close(fd)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result gets the user's usual permissions
         yield Path(tmp)
         os.replace(tmp, target)
     except BaseException:

@@ -8,6 +8,7 @@ Frame, degrees of freedom and normalisation: :mod:`pipelines.export.table`.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -23,10 +24,14 @@ FORMATS = ("csv", "nastran-op4", "nastran-f06", "points")
 def read_stations(path) -> np.ndarray:
     """Span stations y [m] from a text file: one number per line (blank lines and ``#`` comments skipped)."""
     p = Path(path)
+    if p.is_dir():
+        raise ExportError(f"{str(p)!r} is a directory, not a stations file (one y [m] per line)")
     try:
         lines = p.read_text(encoding="utf-8").splitlines()
     except OSError as exc:
-        raise ExportError(f"cannot read stations file {str(p)!r}: {exc.strerror}") from None
+        raise ExportError(f"cannot read stations file {str(p)!r}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ExportError(f"{str(p)!r} is not a UTF-8 text file (expected one span station y [m] per line)") from None
     out = []
     for i, line in enumerate(lines, 1):
         text = line.split("#", 1)[0].strip().rstrip(",")
@@ -46,7 +51,7 @@ def _companion(path: Path, tag: str, suffix: str | None = None) -> Path:
 
 
 def export(results, format: str, path, stations=None, binary: bool = False, points=None,
-           elastic_axis_x: float | None = None, force: bool = True) -> list[Path]:
+           elastic_axis_x: float | None = None, force: bool = True, inputs=()) -> list[Path]:
     """Write the modes of ``results`` in ``format`` to ``path``; returns the files written.
 
     Parameters
@@ -69,6 +74,9 @@ def export(results, format: str, path, stations=None, binary: bool = False, poin
         ``b (1 + a)`` from the stored section.
     force : bool
         Overwrite existing outputs.
+    inputs : iterable of path-like, optional
+        Further files the caller read (e.g. a stations file) [path]; no output may be one of them, nor the
+        result file or the points file.
     """
     from ..results import Results, load
 
@@ -81,13 +89,16 @@ def export(results, format: str, path, stations=None, binary: bool = False, poin
         targets.append(_companion(path, "frequencies"))
     elif format == "nastran-f06":
         targets.append(_companion(path, "grid", ".bdf"))
+    inputs = [p for p in (res.path, points, *inputs) if p is not None]
     for t in targets:
-        check_target(t, force)
+        check_target(t, force, inputs=inputs)
     if binary and format != "nastran-op4":
         raise ExportError("--binary applies to --format nastran-op4 only")
+    if elastic_axis_x is not None and not math.isfinite(float(elastic_axis_x)):
+        raise ExportError(f"--elastic-axis-x must be a finite number of metres, got {float(elastic_axis_x)!r}")
     if format == "points":
         return [_export_points(res, path, points, elastic_axis_x, force)]
-    table = mode_table(res, stations)
+    table = mode_table(res, stations, ordered=True)  # GRID points root to tip, none twice
     if format == "csv":
         from .csvtable import write_csv
 

@@ -114,7 +114,7 @@ def nastran_real(value, width: int = 8) -> str:
     """
     v = float(value)
     if not math.isfinite(v):
-        raise ExportError(f"cannot write {value!r} in a Nastran real field")
+        raise ExportError(f"cannot write {v!r} in a Nastran real field")
     if v == 0.0:
         return "0.0"
     cands = set()

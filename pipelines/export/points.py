@@ -47,9 +47,9 @@ def elastic_axis_x(semi_chord, elastic_axis) -> float:
         raise ExportError("the elastic-axis position needs the semi-chord b and Theodorsen's a of the section")
     b, a = float(semi_chord), float(elastic_axis)
     if not (math.isfinite(b) and b > 0.0):
-        raise ExportError(f"semi-chord must be a positive number of metres, got {semi_chord!r}")
+        raise ExportError(f"semi-chord must be a positive number of metres, got {b!r}")
     if not math.isfinite(a):
-        raise ExportError(f"elastic axis position a must be a finite number of semi-chords, got {elastic_axis!r}")
+        raise ExportError(f"elastic axis position a must be a finite number of semi-chords, got {a!r}")
     return b * (1.0 + a)
 
 

@@ -14,6 +14,7 @@ from the stored grid), so the exported values do not depend on the stations or a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,9 +23,13 @@ from modal.shapes import ModeCoefficients, evaluate
 
 from ..errors import PipelineError
 
-__all__ = ["ModeTable", "ExportError", "mode_table", "DEFAULT_STATIONS"]
+__all__ = ["ModeTable", "ExportError", "mode_table", "DEFAULT_STATIONS", "MAX_STATIONS"]
 
 DEFAULT_STATIONS = 21
+#: The most span stations one export takes. Each station is a GRID point with 6 degrees of freedom in the Nastran
+#: files, so 10000 stations already give a 60000-row mode matrix per mode set, far more than any spline or
+#: interpolation to a CFD or panel mesh needs; a mistyped count would otherwise run for minutes.
+MAX_STATIONS = 10_000
 
 
 class ExportError(PipelineError):
@@ -94,32 +99,60 @@ class ModeTable:
         return out
 
 
-def _stations(stations, L):
+def _stations(stations, L, ordered=False):
+    """Stations y [m] from a count or a list; ``ordered``: a list must be strictly increasing (root to tip)."""
     if stations is None:
         stations = DEFAULT_STATIONS
-    if np.isscalar(stations):
-        if isinstance(stations, bool) or int(stations) != stations or int(stations) < 2:
-            raise ExportError(f"--stations must be a whole number >= 2, got {stations!r}")
+    if np.isscalar(stations) and not isinstance(stations, (str, bytes)):
+        ok = isinstance(stations, (int, np.integer)) and not isinstance(stations, (bool, np.bool_))
+        if not ok and isinstance(stations, (float, np.floating)):
+            ok = math.isfinite(stations) and float(stations).is_integer()
+        shown = stations.item() if isinstance(stations, np.generic) else stations
+        if not ok or not 2 <= int(stations) <= MAX_STATIONS:
+            raise ExportError(f"--stations must be a whole number from 2 to {MAX_STATIONS} "
+                              f"(pipelines.export.table.MAX_STATIONS), got {shown!r}")
         return np.linspace(0.0, L, int(stations))
-    y = np.asarray(stations, dtype=float).ravel()
+    try:
+        y = np.asarray(stations, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ExportError("span stations must be numbers of metres") from None
     if y.size == 0:
         raise ExportError("the stations list is empty; give at least one span station [m]")
+    if y.size > MAX_STATIONS:
+        raise ExportError(f"{y.size} span stations given; at most {MAX_STATIONS} (pipelines.export.table.MAX_STATIONS)")
     bad = ~np.isfinite(y) | (y < 0.0) | (y > L)
     if np.any(bad):
-        raise ExportError(f"span stations must satisfy 0 <= y <= L = {L!r} m; got y = {y[bad][0]!r} m")
+        raise ExportError(f"span stations must satisfy 0 <= y <= L = {float(L)!r} m; got y = {float(y[bad][0])!r} m")
+    if ordered and y.size > 1:
+        step = np.diff(y)
+        if np.any(step <= 0.0):
+            i = int(np.argmax(step <= 0.0))
+            what = "appears twice" if step[i] == 0.0 else f"comes after y = {float(y[i])!r} m"
+            raise ExportError(f"span stations must increase strictly from root to tip; y = {float(y[i + 1])!r} m "
+                              f"{what}")
     return y
 
 
-def mode_table(results, stations=None) -> ModeTable:
+def mode_table(results, stations=None, ordered: bool = False) -> ModeTable:
     """The :class:`ModeTable` of a loaded result (:func:`pipelines.load`) at ``stations``.
 
-    ``stations``: a number of uniformly spaced stations root to tip (default 21), or an array of y [m].
+    Parameters
+    ----------
+    results : Results
+        A loaded result.
+    stations : int or array_like, optional
+        A number of uniformly spaced stations root to tip (default 21, at most :data:`MAX_STATIONS`), or the
+        stations y [m] themselves, 0 <= y <= L.
+    ordered : bool
+        Whether a list of stations must increase strictly, root to tip (what :func:`pipelines.export.export`
+        asks of span stations, each a GRID point); by default any order and repeats are allowed (e.g. the span
+        positions of a point cloud).
     """
     m = results.modes
     if m is None or m.omega.size == 0:
         raise ExportError(f"{str(results.path)!r} holds no modes to export")
     L = float(results.structure["L"])
-    y = _stations(stations, L)
+    y = _stations(stations, L, ordered)
     beam = results.beam()
     coeffs = ModeCoefficients(m.omega, m.wavenumbers, m.direction, m.coefficients, beam.radius_of_gyration, L,
                               np.zeros_like(m.omega))
