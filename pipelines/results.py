@@ -98,7 +98,6 @@ def _git_commit(root=None) -> str:
         return ""
 
 
-
 def provenance() -> dict:
     """Package versions, Python, platform and git commit (when the source tree is a git checkout)."""
     import casadi
@@ -457,39 +456,134 @@ def _str(v):
 
 
 def _strings(ds):
-    return tuple(_str(v) for v in ds[()])
+    return tuple(_str(v) for v in np.atleast_1d(ds[()]))
 
 
 def _opt(v):
     return None if (isinstance(v, float) and math.isnan(v)) else v
 
 
-def _read_flutter(g) -> FlutterRecord:
+_KINDS = {"f": "float64", "c": "complex128", "i": "int64", "S": "UTF-8 string"}
+
+
+class _Reader:
+    """Reads datasets of one open file, checking each one's dtype and shape against the layout of docs/hdf5.md.
+
+    A shape is a tuple of ints and dimension names; a name is bound to the first size seen for it (``n`` from
+    ``/modes/omega``), so every later dataset must agree with it.
+    """
+
+    def __init__(self, path):
+        self.path = path
+        self.dims: dict = {}
+
+    def fail(self, what: str):
+        raise ResultsFileError(f"{str(self.path)!r} is incomplete or damaged: {what}")
+
+    def array(self, g, name, shape, kind="f"):
+        if name not in g:
+            self.fail(f"dataset {g.name.rstrip('/')}/{name} is missing")
+        ds = g[name]
+        if not isinstance(ds, h5py.Dataset):
+            self.fail(f"{ds.name} is a group, expected a dataset")
+        a = ds[()]
+        a = np.asarray(a)
+        ok = a.dtype.kind == kind or (kind == "f" and a.dtype.kind in "iu") or (kind == "i" and a.dtype.kind == "u")
+        if kind == "S":
+            ok = a.dtype.kind in "SUO" and all(isinstance(v, (bytes, str)) for v in a.ravel())
+        if not ok:
+            self.fail(f"dataset {ds.name} has dtype {a.dtype}, expected {_KINDS[kind]}")
+        want = []
+        for d in shape:
+            want.append(d if isinstance(d, int) else self.dims.get(d, d))
+        if len(a.shape) != len(want) or any(isinstance(w, int) and w != got for w, got in zip(want, a.shape)):
+            names = ", ".join(f"{d} = {self.dims[d]}" for d in shape if isinstance(d, str) and d in self.dims)
+            self.fail(f"dataset {ds.name} has shape {tuple(a.shape)}, expected {_shape(want)}"
+                      + (f" ({names})" if names else ""))
+        for d, got in zip(shape, a.shape):
+            if isinstance(d, str):
+                self.dims.setdefault(d, int(got))
+        return a
+
+    def ro(self, g, name, shape, kind="f"):
+        return _ro(self.array(g, name, shape, kind))
+
+    def scalar(self, g, name, kind="f"):
+        a = self.array(g, name, (), kind)
+        return float(a) if kind == "f" else int(a)
+
+    def attr(self, g, name, kind="f"):
+        if name not in g.attrs:
+            self.fail(f"attribute {name!r} of {g.name} is missing")
+        v = g.attrs[name]
+        a = np.asarray(v)
+        if kind == "S":
+            if not isinstance(v, (str, bytes)):
+                self.fail(f"attribute {name!r} of {g.name} is {a.dtype}, expected a string")
+            return _str(v)
+        if a.shape != () or a.dtype.kind not in ("fiub" if kind == "f" else "iub" if kind == "i" else "b"):
+            self.fail(f"attribute {name!r} of {g.name} has dtype {a.dtype} and shape {a.shape}, expected a "
+                      f"{ {'f': 'float64', 'i': 'int64', 'b': 'bool'}[kind]} scalar")
+        return float(a) if kind == "f" else int(a) if kind == "i" else bool(a)
+
+    def group(self, f, name):
+        if name not in f:
+            self.fail(f"group {f.name.rstrip('/')}/{name} is missing")
+        g = f[name]
+        if not isinstance(g, h5py.Group):
+            self.fail(f"{g.name} is a dataset, expected a group")
+        return g
+
+
+def _shape(dims) -> str:
+    inner = ", ".join(str(d) for d in dims)
+    return f"({inner},)" if len(dims) == 1 else f"({inner})"
+
+
+def _read_flutter(g, rd: _Reader | None = None) -> FlutterRecord:
+    """One ``/flutter/<method>`` group; ``rd`` checks shapes against ``n`` (modes) when given."""
+    rd = rd if rd is not None else _Reader(g.file.filename)
     curves = None
     if "curves" in g:
-        c = g["curves"]
-        curves = CurvesRecord(*(_ro(c[k][()]) for k in ("speed", "damping", "frequency", "reduced_frequency", "mac",
-                                                         "low_mac")))
-    a = g.attrs
-    branch = int(g["branch"][()])
+        c = rd.group(g, "curves")
+        p = f"p_{g.name}"  # points of this method's sweep
+        curves = CurvesRecord(*(rd.ro(c, k, (p, "n")) for k in ("speed", "damping", "frequency", "reduced_frequency",
+                                                                "mac")),
+                              rd.ro(c, "low_mac", (f"l_{g.name}", 2), "i"))
+    branch = rd.scalar(g, "branch", "i")
+    n = rd.dims.get("n")
+    if n is not None and not -1 <= branch < n:
+        rd.fail(f"dataset {g.name}/branch = {branch} is not a branch of the {n} modes (0..{n - 1}, or -1 for none)")
+    crossings = rd.array(g, "crossings", (f"c_{g.name}", 5)) if g["crossings"].dtype.names is None else \
+        rd.array(g, "crossings", (f"c_{g.name}",), g["crossings"].dtype.kind)
     return FlutterRecord(
-        method=g.name.rsplit("/", 1)[-1], flutters=bool(a["flutters"]), speed=_opt(float(g["speed"][()])),
-        frequency=_opt(float(g["frequency"][()])), reduced_frequency=_opt(float(g["reduced_frequency"][()])),
-        branch=None if branch < 0 else branch, vector=_ro(g["vector"][()]), participation=_ro(g["participation"][()]),
-        crossings=_ro(g["crossings"][()]), speed_max=float(a["speed_max"]), residual=float(a["residual"]),
-        message=_str(a["message"]), curves=curves,
+        method=g.name.rsplit("/", 1)[-1], flutters=rd.attr(g, "flutters", "b"),
+        speed=_opt(rd.scalar(g, "speed")), frequency=_opt(rd.scalar(g, "frequency")),
+        reduced_frequency=_opt(rd.scalar(g, "reduced_frequency")), branch=None if branch < 0 else branch,
+        vector=rd.ro(g, "vector", ("n",), "c"), participation=rd.ro(g, "participation", ("n",)),
+        crossings=_ro(crossings), speed_max=rd.attr(g, "speed_max"), residual=rd.attr(g, "residual"),
+        message=rd.attr(g, "message", "S"), curves=curves,
     )
 
 
 def load(path) -> Results:
-    """Read a result file written by ``aeromodal run``. Raises :class:`ResultsFileError` for anything else."""
+    """Read a result file written by ``aeromodal run``. Raises :class:`ResultsFileError` for anything else.
+
+    Every dataset is checked against the layout of docs/hdf5.md (dtype, and shape consistent with the number
+    of modes ``n``, stations ``s`` and reduced frequencies ``m``); a mismatch names the dataset, its shape and
+    the expected one.
+    """
     path = Path(path)
+    if path.is_dir():
+        raise ResultsFileError(f"{str(path)!r} is a directory, not a result file; give an .h5 file from aeromodal run")
     if not path.is_file():
+        if path.exists():
+            raise ResultsFileError(f"{str(path)!r} is not a regular file, not a result file")
         raise ResultsFileError(f"{str(path)!r}: no such result file")
     try:
         f = h5py.File(path, "r")
     except OSError:
-        raise ResultsFileError(f"{str(path)!r} is not a readable HDF5 file (corrupt or not HDF5)") from None
+        raise ResultsFileError(f"{str(path)!r} is not a readable HDF5 file (corrupt, truncated or not HDF5)") from None
     # h5py reports damaged metadata as KeyError, OSError or RuntimeError, bad values as ValueError/TypeError
     damaged = (KeyError, ValueError, TypeError, OSError, RuntimeError)
     with f:
@@ -498,55 +592,78 @@ def load(path) -> Results:
             raw_version = f.attrs.get("format_version")
         except damaged as exc:
             raise ResultsFileError(f"{str(path)!r} is damaged (unreadable root attributes: {exc})") from None
-        if _str(fmt) != FORMAT if fmt is not None else True:
+        if not isinstance(fmt, (str, bytes)) or _str(fmt) != FORMAT:
+            shown = _str(fmt) if isinstance(fmt, (str, bytes)) else "missing" if fmt is None else "not a string"
             raise ResultsFileError(f"{str(path)!r} is an HDF5 file but not an aeromodal result "
-                                   f"(attribute format = {fmt!r}, expected {FORMAT!r})")
+                                   f"(attribute format = {shown!r}, expected {FORMAT!r})")
         try:
             version = int(raw_version)
+            if isinstance(raw_version, (bytes, str)) or version != raw_version:
+                raise ValueError
         except (TypeError, ValueError):
-            raise ResultsFileError(f"{str(path)!r} has no valid format_version (got {raw_version!r}); "
+            shown = _str(raw_version) if isinstance(raw_version, (str, bytes)) else np.asarray(raw_version).tolist()
+            raise ResultsFileError(f"{str(path)!r} has no valid format_version (got {shown!r}); "
                                    f"expected a whole number <= {FORMAT_VERSION}") from None
         if version > FORMAT_VERSION:
             raise ResultsFileError(f"{str(path)!r} has format_version {version}; this aeromodal reads up to "
                                    f"{FORMAT_VERSION}: upgrade aeromodal")
         try:
             return _load(f, path, version)
+        except ResultsFileError:
+            raise
         except damaged as exc:
-            raise ResultsFileError(f"{str(path)!r} is incomplete or damaged: {exc}") from None
+            raise ResultsFileError(f"{str(path)!r} is incomplete or damaged: {' '.join(str(exc).split())}") from None
 
 
 def _load(f, path, version) -> Results:
-    inp = f["input"]
-    struct = MappingProxyType({k: float(f["structure"].attrs[k]) for k in ("EI", "GJ", "m", "I_alpha", "x_alpha", "L")})
-    g = f["modes"]
+    rd = _Reader(path)
+    inp = rd.group(f, "input")
+    sg = rd.group(f, "structure")
+    struct = MappingProxyType({k: rd.attr(sg, k) for k in ("EI", "GJ", "m", "I_alpha", "x_alpha", "L")})
+    g = rd.group(f, "modes")
+    omega = rd.ro(g, "omega", ("n",))
+    if omega.size == 0:
+        rd.fail("dataset /modes/omega is empty; a result holds at least one mode")
+    y = rd.ro(g, "y", ("s",))
+    shaped = {"H": ("n", "s"), "Psi": ("n", "s"), "slope": ("n", "s"), "moment": ("n", "s"), "shear": ("n", "s"),
+              "torque": ("n", "s"), "coefficients": ("n", 6), "wavenumbers": ("n", 3), "direction": ("n", 3, 2),
+              "generalized_mass": ("n", "n"), "generalized_stiffness": ("n", "n"), "bending_share": ("n",)}
+    arrays = {k: rd.ro(g, k, shape) for k, shape in shaped.items()}
+    rd.array(g, "labels", ("n",), "S")
     modes = ModesRecord(
-        *(_ro(g[k][()]) for k in ("omega", "y", "H", "Psi", "slope", "moment", "shear", "torque", "coefficients",
-                                  "wavenumbers", "direction", "generalized_mass", "generalized_stiffness",
-                                  "bending_share")),
-        labels=_strings(g["labels"]), count_below=int(g.attrs["count_below"]),
-        certified_upper=float(g.attrs["certified_upper"]), certificate_points=_ro(g["certificate_points"][()]),
-        certificate_counts=_ro(g["certificate_counts"][()]),
+        omega, y, **arrays,
+        labels=_strings(g["labels"]), count_below=rd.attr(g, "count_below", "i"),
+        certified_upper=rd.attr(g, "certified_upper"), certificate_points=rd.ro(g, "certificate_points", ("n",)),
+        certificate_counts=rd.ro(g, "certificate_counts", ("n",), "i"),
     )
     aero = None
     if "aerodynamics" in f:
-        a = f["aerodynamics"]
+        a = rd.group(f, "aerodynamics")
         aero = MappingProxyType({
-            "semi_chord": float(a.attrs["semi_chord"]), "elastic_axis": float(a.attrs["elastic_axis"]),
-            "density": float(a.attrs["density"]), "altitude": _opt(float(a.attrs["altitude"])),
-            "k": _ro(a["k"][()]), "A": _ro(a["A"][()]), "Q": _ro(a["Q"][()]), "integrals": _ro(a["integrals"][()]),
+            "semi_chord": rd.attr(a, "semi_chord"), "elastic_axis": rd.attr(a, "elastic_axis"),
+            "density": rd.attr(a, "density"), "altitude": _opt(rd.attr(a, "altitude")),
+            "k": rd.ro(a, "k", ("m",)), "A": rd.ro(a, "A", ("m", "n", "n"), "c"), "Q": rd.ro(a, "Q", ("m", "n", "n"), "c"),
+            "integrals": rd.ro(a, "integrals", (4, "n", "n")),
         })
     flutter, methods, vdiv = None, {}, None
     if "flutter" in f:
-        fg = f["flutter"]
-        methods = {name: _read_flutter(fg[name]) for name in fg}
-        flutter = methods[_str(fg.attrs["method"])]
-        vdiv = _opt(float(fg.attrs["divergence_speed"]))
+        fg = rd.group(f, "flutter")
+        methods = {name: _read_flutter(rd.group(fg, name), rd) for name in fg}
+        requested = rd.attr(fg, "method", "S")
+        if requested not in methods:
+            rd.fail(f"/flutter names method {requested!r}, but it has no group /flutter/{requested}")
+        flutter = methods[requested]
+        vdiv = _opt(rd.attr(fg, "divergence_speed"))
     sens = None
     if "sensitivities" in f:
-        s = f["sensitivities"]
-        sens = SensitivityRecord(_strings(s["parameters"]), _ro(s["values"][()]), _strings(s["units_of_parameters"]),
-                                 _ro(s["flutter_speed"][()]), _ro(s["flutter_frequency"][()]))
-    prov = MappingProxyType({k: _str(v) for k, v in f["provenance"].attrs.items()})
-    return Results(path, _str(f.attrs["study_name"]), version, _str(f.attrs["aeromodal_version"]),
-                   _str(inp["study"][()]), _str(inp.attrs["sha256"]), _str(inp.attrs["input_digest"]), struct, modes,
-                   aero, flutter, MappingProxyType(methods), vdiv, sens, prov)
+        s = rd.group(f, "sensitivities")
+        rd.array(s, "parameters", ("q",), "S")
+        rd.array(s, "units_of_parameters", ("q",), "S")
+        sens = SensitivityRecord(_strings(s["parameters"]), rd.ro(s, "values", ("q",)),
+                                 _strings(s["units_of_parameters"]), rd.ro(s, "flutter_speed", ("q",)),
+                                 rd.ro(s, "flutter_frequency", ("q",)))
+    prov = MappingProxyType({k: _str(v) for k, v in rd.group(f, "provenance").attrs.items()})
+    rd.array(inp, "study", (), "S")
+    return Results(path, rd.attr(f, "study_name", "S"), version, rd.attr(f, "aeromodal_version", "S"),
+                   _str(inp["study"][()]), rd.attr(inp, "sha256", "S"), rd.attr(inp, "input_digest", "S"), struct,
+                   modes, aero, flutter, MappingProxyType(methods), vdiv, sens, prov)

@@ -31,7 +31,6 @@ __all__ = ["Study", "load_study", "SCHEMA", "DATA_DIR"]
 DATA_DIR = Path(str(importlib.resources.files("pipelines.data")))
 
 
-
 @dataclass(frozen=True)
 class Key:
     """One key of the schema: its type, unit, whether it is required, and a rule for its value."""
@@ -42,6 +41,13 @@ class Key:
     rule: str | None = None  # "positive", "nonnegative", "open_unit" (|v| < 1), or None
     choices: tuple = ()
     description: str = ""
+    maximum: object = None  # None, or a function () -> (largest allowed value, where that limit is defined)
+
+
+def _flutter_modes_maximum():
+    from aero.analysis import MAX_MODES
+
+    return MAX_MODES, "aero.analysis.MAX_MODES, the most modes a flutter analysis takes"
 
 
 SCHEMA: dict[str, dict[str, Key]] = {
@@ -66,7 +72,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "altitude": Key("float", "m", False, None, description="ISA geopotential altitude, instead of density"),
     },
     "flutter": {
-        "modes": Key("int", "-", False, "positive", description="number of exact modes"),
+        "modes": Key("int", "-", False, "positive", description="number of exact modes",
+                     maximum=_flutter_modes_maximum),
         "method": Key("str", "-", False, None, ("casadi", "pk", "k"), "flutter solver"),
         "speed_min": Key("float", "m/s", False, "positive", description="lowest airspeed of the sweeps"),
         "speed_max": Key("float", "m/s", False, "positive", description="highest airspeed searched"),
@@ -149,16 +156,26 @@ class Study:
 
 
 def _read(path: Path, where: str) -> tuple[str, dict]:
+    if path.is_dir():
+        raise StudyError(f"{where}{str(path)!r} is a directory, not a study file; give a TOML file")
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise StudyError(f"{where}study file {str(path)!r} not found") from None
     except OSError as exc:
-        raise StudyError(f"{where}cannot read study file {str(path)!r}: {exc.strerror}") from None
+        raise StudyError(f"{where}cannot read study file {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise StudyError(f"{where}{str(path)!r} is not a UTF-8 text file (byte 0x{data[exc.start]:02x} at offset "
+                         f"{exc.start}); a study is a TOML text file") from None
+    if not text.strip():
+        raise StudyError(f"{where}study file {str(path)!r} is empty; a study needs a [structure] table "
+                         f"(keys: {', '.join(SCHEMA['structure'])}, SI units) or an include")
     try:
         return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"{path.name}: not valid TOML: {exc}") from None
+        raise StudyError(f"{where}{path.name}: not valid TOML: {exc}") from None
 
 
 def _resolve_include(name, base: Path, fname: str) -> Path:
@@ -199,6 +216,10 @@ def _check_value(fname: str, table: str, key: str, spec: Key, value):
             raise StudyError(f"{where}: expected a list of strings")
     if spec.rule == "positive" and not value > 0:
         raise StudyError(f"{where}: must be > 0{unit}")
+    if spec.maximum is not None:
+        top, why = spec.maximum()
+        if value > top:
+            raise StudyError(f"{where}: must be from 1 to {top}{unit} ({why})")
     if spec.rule == "open_unit" and not -1.0 < value < 1.0:
         raise StudyError(f"{where}: must satisfy -1 < {key} < 1{unit} (the elastic axis must lie within the chord)")
     if spec.choices:
