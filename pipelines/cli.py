@@ -1,7 +1,11 @@
 """The ``aeromodal`` command line: a thin argparse layer over :mod:`modal` and :mod:`pipelines`.
 
 Every domain error becomes one line on stderr and exit status 2 (no traceback): this is the one place that
-turns errors into messages.
+turns errors into messages. Any other exception is a bug (one line, status 70, the traceback with ``-v``);
+Ctrl-C and SIGTERM end the command with one line and status 130 / 143, leaving every target as it was.
+
+Importing this module loads only the standard library and the error classes (numpy, numba and the solvers load
+inside :func:`main`), so that an interrupt right after start-up is already handled by :func:`main`.
 """
 
 from __future__ import annotations
@@ -13,12 +17,21 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from aero.errors import AeroError
-from modal import ModalError
 
 from .errors import PipelineError
+
+
+class _LazyNumpy:
+    """``np``, imported on first use (see the module docstring)."""
+
+    def __getattr__(self, name):
+        import numpy
+
+        return getattr(numpy, name)
+
+
+np = _LazyNumpy()
 
 __all__ = ["main", "summary", "modes_table"]
 
@@ -28,7 +41,12 @@ log = logging.getLogger("aeromodal")
 def _modes(args) -> int:
     from .study import load_study
 
+    from ._io import check_target
+
     study = load_study(args.study)
+    for target in (args.plot, args.plot_determinant):
+        if target:  # before any work; figures replace an existing file of the same name
+            check_target(target, True, inputs=_study_files(study))
     basis = study.beam.modes(args.n)
     if args.plot or args.plot_determinant:
         from .figures import frequency_equation_figure, mode_shapes_figure, save
@@ -54,6 +72,11 @@ def _modes(args) -> int:
     if args.plot_determinant:
         print(f"frequency equation written to {args.plot_determinant}")
     return 0
+
+
+def _study_files(study) -> list:
+    """The files a study was read from (the study and its includes): never an output."""
+    return [study.path, *study.included]
 
 
 def modes_table(name: str, basis) -> str:
@@ -146,14 +169,19 @@ def _run(args) -> int:
 
     study = load_study(args.study)
     out = Path(args.output)
-    check_target(out, args.force)  # before any work: a bad output path is known now, not after the run
-    if args.figures:
-        check_directory(args.figures)
+    inputs = _study_files(study)
+    # before any work: a bad output path is known now, not after the run
+    check_target(out, args.force, inputs=inputs)
+    figures_dir = args.figures
+    if figures_dir is None and study.get("output", "figures", False):
+        figures_dir = str(out.with_name(out.stem + "_figures"))  # [output] figures = true, no --figures
+    if figures_dir:
+        check_directory(figures_dir)
     t_start = time.perf_counter()
     cached = None
     if args.cache:
         cache_dir = Path(args.cache)
-        check_directory(cache_dir)
+        check_directory(cache_dir, "the cache")
         cache_dir.mkdir(parents=True, exist_ok=True)
         cached = cache_dir / f"{input_digest(study, options=f'method={args.method}')}.h5"
     if cached is not None and cached.is_file() and is_results_file(cached):
@@ -170,9 +198,6 @@ def _run(args) -> int:
             with atomic_path(cached, force=True) as tmp:
                 shutil.copyfile(out, tmp)
     results = load(out)
-    figures_dir = args.figures
-    if figures_dir is None and study.get("output", "figures", False):
-        figures_dir = str(out.with_name(out.stem + "_figures"))  # [output] figures = true, no --figures
     if figures_dir:
         from .figures import figures_from_results
 
@@ -227,8 +252,9 @@ def _plot(args) -> int:
     from .figures import figures_from_results
     from .results import load
 
+    results = load(args.results)
     check_directory(args.figures)
-    paths = figures_from_results(load(args.results), args.figures)
+    paths = figures_from_results(results, args.figures)
     for p in paths:
         print(p)
     return 0
@@ -239,7 +265,8 @@ def _export(args) -> int:
 
     stations = read_stations(args.stations_file) if args.stations_file else args.stations
     files = export(args.results, args.format, args.output, stations=stations, binary=args.binary,
-                   points=args.points, elastic_axis_x=args.elastic_axis_x, force=args.force)
+                   points=args.points, elastic_axis_x=args.elastic_axis_x, force=args.force,
+                   inputs=[args.stations_file] if args.stations_file else ())
     for f in files:
         print(f)
     return 0
@@ -248,29 +275,29 @@ def _export(args) -> int:
 def _sweep(args) -> int:
     import time
 
+    from ._io import check_directory
     from .store import file_sha256
     from .study import load_study
-    from .sweep import load_sweep, run_sweep
+    from .sweep import STATUS, STATUSES, load_sweep, run_sweep
 
     study = load_study(args.study)
+    if args.figures:
+        check_directory(args.figures)  # before any work
     t0 = time.perf_counter()
-    spec, results, _ = run_sweep(study, args.output, workers=args.workers, scheduler=args.scheduler,
+    spec, records, _ = run_sweep(study, args.output, workers=args.workers, scheduler=args.scheduler,
                                  dask_local=args.dask_local, resume=args.resume, force=args.force)
     dt = time.perf_counter() - t0
-    status = results[:, 4]
+    status = records["status"]
     print(f"{study.name}: {spec.kind} sweep of {spec.cases} cases over {', '.join(spec.names)} in {dt:.2f} s "
           f"({spec.cases / dt:.1f} cases/s)")
-    print(f"flutter: {int((status == 0).sum())}, no flutter below V_max: {int((status == 1).sum())}, "
-          f"failed: {int((status == 2).sum())}")
-    v = results[status == 0, 0]
+    print(", ".join(f"{name}: {int((status == STATUS[name]).sum())}" for name in STATUSES))
+    v = records["flutter_speed"][status == STATUS["flutter"]]
     if v.size:
         p5, p50, p95 = np.percentile(v, [5, 50, 95])
         print(f"flutter speed [m/s]: min {v.min():.3f}, P5 {p5:.3f}, median {p50:.3f}, P95 {p95:.3f}, max {v.max():.3f}")
     if args.figures:
-        from ._io import check_directory
         from .figures import save, sweep_figures
 
-        check_directory(args.figures)
         Path(args.figures).mkdir(parents=True, exist_ok=True)
         for name, fig in sweep_figures(load_sweep(args.output), title=study.name).items():
             save(fig, Path(args.figures) / f"{name}.png")
@@ -319,6 +346,19 @@ def _studies(args) -> int:
     return 0
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: "aeromodal X.Y.Z" from the installed metadata, computed only when asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .results import package_version
+
+        print(f"aeromodal {package_version()}")
+        parser.exit(0)
+
+
 class _OneLineParser(argparse.ArgumentParser):
     """argparse whose usage errors are one line on stderr with exit status 2, like every other error."""
 
@@ -333,6 +373,7 @@ def _parser() -> argparse.ArgumentParser:
     verbosity.add_argument("-q", "--quiet", action="store_true", help="log errors only")
     p = _OneLineParser(prog="aeromodal", description="Exact cantilever modes, strip-theory flutter, studies.",
                                 parents=[common])
+    p.add_argument("--version", action=_VersionAction, help="print the installed version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     m = sub.add_parser("modes", parents=[common], help="natural frequencies and modes of a study's structure")
     m.add_argument("study", help="study file (TOML)")
@@ -370,7 +411,7 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--format", required=True, choices=["csv", "nastran-op4", "nastran-f06", "points"])
     e.add_argument("-o", "--output", required=True, metavar="PATH", help="output file")
     st = e.add_mutually_exclusive_group()
-    st.add_argument("--stations", type=int, help="number of uniform span stations root to tip (default 21)")
+    st.add_argument("--stations", type=int, help="number of uniform span stations root to tip (default 21, at most 10000)")
     st.add_argument("--stations-file", metavar="F", help="file of span stations y [m], one per line")
     e.add_argument("--binary", action="store_true", help="nastran-op4: binary instead of ASCII")
     e.add_argument("--points", metavar="CSV", help="points: CSV of x, y [m] on the lifting surface")
@@ -402,25 +443,114 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+#: exit statuses: 2 a user error (bad input, one line), 70 a programming error (EX_SOFTWARE, a bug), 128 + signal
+#: number when interrupted (130 Ctrl-C / SIGINT, 143 SIGTERM)
+EXIT_USAGE, EXIT_SOFTWARE, EXIT_SIGINT, EXIT_SIGTERM = 2, 70, 130, 143
+
+
+def domain_errors() -> tuple:
+    """The domain errors: every error a user can cause is one of these (tests/test_hostile.py checks the classes).
+
+    They become one line and exit status 2; any other exception is a bug.
+    """
+    from modal import ModalError
+
+    return ModalError, AeroError, PipelineError
+
+
+class Terminated(BaseException):
+    """SIGTERM, turned into an exception (like KeyboardInterrupt for SIGINT) so that ``finally`` and atomic
+    writes clean up before the process exits with status 143."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _check_limits(args) -> str | None:
+    """A message if a count option is out of range (before any work), else None."""
+    if args.command == "modes":
+        import modal
+
+        top = modal.MAX_MODES
+        if not 1 <= args.n <= top:
+            return (f"-n must be >= 1 and <= {top}, got {args.n} (modal.MAX_MODES = {top}: larger requests "
+                    f"would take minutes, and no analysis here uses more modes)")
+    if args.command == "bench":
+        if args.cases is not None and args.cases < 1:
+            return f"--cases must be a whole number >= 1, got {args.cases}"
+        for size in args.sizes or ():
+            if size < 1:
+                return f"--sizes must be whole numbers >= 1 (numbers of frequencies), got {size}"
+    return None
+
+
+def _caught() -> tuple:
+    """:func:`domain_errors` without importing anything: a ModalError can only exist once modal is imported."""
+    errors = sys.modules.get("modal.errors")
+    return (AeroError, PipelineError) + ((errors.ModalError,) if errors is not None else ())
+
+
 def main(argv=None) -> int:
-    """Entry point of the ``aeromodal`` console script; returns the exit status."""
-    parser = _parser()
+    """Entry point of the ``aeromodal`` console script; returns the exit status.
+
+    0 success, 2 a user error (one line on stderr), 70 an internal error (a bug: one line, the traceback with
+    ``-v``), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM); a target file is then left as it was.
+    """
+    import signal
+    import threading
+
+    previous = None
+    verbose = False
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # usage errors (status 2) and --help (status 0), as a status, not an exception
-        return int(exc.code or 0)
-    level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
-    logging.basicConfig(level=level, format="aeromodal: %(levelname)s: %(message)s", force=True)
-    if getattr(args, "n", 1) is not None and args.command == "modes" and args.n < 1:
-        print(f"aeromodal: error: -n must be >= 1, got {args.n}", file=sys.stderr)
-        return 2
-    try:
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGTERM, _raise_terminated)
+        parser = _parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # usage errors (status 2) and --help (status 0), as a status, not an exception
+            return int(exc.code or 0)
+        verbose = args.verbose
+        level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
+        logging.basicConfig(level=level, format="aeromodal: %(levelname)s: %(message)s", force=True)
+        problem = _check_limits(args)
+        if problem:
+            print(f"aeromodal: error: {problem}", file=sys.stderr)
+            return EXIT_USAGE
         return args.func(args)
-    except (ModalError, AeroError, PipelineError) as exc:
-        print(f"aeromodal: error: {exc}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # e.g. piped into head
+    except KeyboardInterrupt:
+        print("aeromodal: interrupted", file=sys.stderr)
+        return EXIT_SIGINT
+    except Terminated:
+        print("aeromodal: terminated", file=sys.stderr)
+        return EXIT_SIGTERM
+    except BrokenPipeError:  # e.g. piped into head: stop quietly, and let nothing more be flushed into the pipe
+        import os
+
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):  # stdout replaced (tests) or already gone
+            pass
         return 0
+    except Exception as exc:  # noqa: BLE001 - a domain error is the user's; anything else is a bug, never status 2
+        if isinstance(exc, _caught()):
+            print(f"aeromodal: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_USAGE
+        log.debug("internal error", exc_info=True)
+        if verbose:
+            import traceback
+
+            traceback.print_exc(file=sys.stderr)
+        print(f"aeromodal: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              f"(this is a bug; run with -v for the traceback)", file=sys.stderr)
+        return EXIT_SOFTWARE
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -204,8 +204,11 @@ def test_a_failed_write_never_loses_a_result(base, tmp_path, monkeypatch, existi
         shutil.copyfile(base[2], out)
     before = out.read_bytes() if existing else None
     argv = ["run", base[1], "-o", out, "-q"] + (["--force"] if existing else [])
-    with pytest.raises(RuntimeError, match="injected failure after writing /modes"):
-        cli(*argv)
+    rc, so, se = cli(*argv)
+    # a RuntimeError is a bug, not a user error: one line, status 70 (EX_SOFTWARE), never 2 (issue 9)
+    assert rc == 70 and se.count("\n") == 1 and "Traceback" not in se, se
+    assert se.startswith("aeromodal: internal error: RuntimeError: injected failure after writing /modes"), se
+    assert "(this is a bug; run with -v for the traceback)" in se
     assert (out.read_bytes() if existing else out.exists()) == (before if existing else False)
     assert parts(tmp_path) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == (["out.h5"] if existing else [])

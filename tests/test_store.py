@@ -426,7 +426,7 @@ def test_foreign_hdf5_file(tmp_path):
 
 def test_missing_path_and_directory(tmp_path):
     _one_line_error(tmp_path / "missing.h5", "no such result file")
-    _one_line_error(tmp_path, "no such result file")
+    _one_line_error(tmp_path, "is a directory, not a result file")  # issue 9: was "no such result file"
     assert not is_results_file(tmp_path / "missing.h5")
 
 
