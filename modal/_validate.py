@@ -10,9 +10,20 @@ import numpy as np
 from .errors import BeamPropertyError
 
 
+def show(value, limit: int = 80) -> str:
+    """``repr`` of ``value`` as a user wrote it: numpy scalars and arrays as plain Python numbers and lists
+    (``7.0``, not ``np.float64(7.0)``), shortened to about ``limit`` characters."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    elif isinstance(value, np.ndarray):
+        value = value.tolist()
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _as_float(value, name: str, unit: str, error=BeamPropertyError) -> float:
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
-        raise error(f"{name} must be a real number [{unit}], got {value!r} of type {type(value).__name__}")
+        raise error(f"{name} must be a real number [{unit}], got {show(value)} of type {type(value).__name__}")
     v = float(value)
     if not math.isfinite(v):
         raise error(f"{name} must be finite [{unit}], got {v!r}")

@@ -30,8 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ._validate import show
 from .errors import FrequencyRequestError, StationError
-from .frequencies import Spectrum, validate_request_count
+from .frequencies import Spectrum, validate_count, validate_request_count
 from .shapes import ModeCoefficients, evaluate, evaluate_orders, stable_coefficients
 
 __all__ = ["ModalBasis", "Resultants", "NORMALIZATIONS", "mode_sign_convention", "gauss_legendre"]
@@ -118,10 +119,12 @@ class ModalBasis:
         """The first ``n`` modes of ``beam``, normalised as asked (module docstring)."""
         n = validate_request_count(n, "n")
         if normalization not in NORMALIZATIONS:
-            raise FrequencyRequestError(f"normalization must be one of {NORMALIZATIONS}, got {normalization!r}")
+            raise FrequencyRequestError(f"normalization must be one of {NORMALIZATIONS}, got {show(normalization)}")
+        if quadrature_order is not None:
+            quadrature_order = validate_count(quadrature_order, "quadrature_order")
         spectrum = beam.natural_frequencies(n)
         raw = stable_coefficients(beam, spectrum.omega)
-        order = quadrature_order or int(math.ceil(raw.wavenumbers.max())) + 40
+        order = int(math.ceil(raw.wavenumbers.max())) + 40 if quadrature_order is None else quadrature_order
         raw = _separate_repeated(beam, raw, order)
         # sign rule, then normalisation
         Ht, Pt = evaluate(raw, np.array([1.0]))
@@ -176,11 +179,14 @@ class ModalBasis:
 
     # ------------------------------------------------------------------ evaluation
     def _xi(self, y):
-        y = np.atleast_1d(np.asarray(y, dtype=float))
+        try:
+            y = np.atleast_1d(np.asarray(y, dtype=float))
+        except (TypeError, ValueError):
+            raise StationError(f"span stations must be numbers 0 <= y <= L [m], got {show(y)}") from None
         L = self.beam.L
         bad = ~np.isfinite(y) | (y < 0.0) | (y > L)
         if np.any(bad):
-            raise StationError(f"span stations must satisfy 0 <= y <= L = {L!r} m; got y = {y[bad][0]!r} m")
+            raise StationError(f"span stations must satisfy 0 <= y <= L = {L:g} m; got y = {float(y[bad][0])!r} m")
         return y / L, y
 
     def evaluate(self, y, derivative: int = 0):

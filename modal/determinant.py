@@ -28,7 +28,8 @@ import numpy as np
 
 from ._fastmath import sincos
 from ._jit import njit, prange
-from .errors import BeamPropertyError
+from ._validate import show
+from .errors import BeamPropertyError, FrequencyRequestError
 from .roots import beam_constants, characteristic_roots, scaled_roots
 
 __all__ = ["frequency_function", "delta_explicit", "det_b", "delta_terms"]
@@ -301,13 +302,16 @@ def frequency_function(beam, omega, form: str = "explicit", scaling: str = "norm
         Same shape as ``omega``.
     """
     if form not in _FORMS:
-        raise ValueError(f"form must be one of {_FORMS}, got {form!r}")
+        raise FrequencyRequestError(f"form must be one of {_FORMS}, got {show(form)}")
     if scaling not in _SCALINGS:
-        raise ValueError(f"scaling must be one of {_SCALINGS}, got {scaling!r}")
-    w = np.asarray(omega, dtype=float)
+        raise FrequencyRequestError(f"scaling must be one of {_SCALINGS}, got {show(scaling)}")
+    try:
+        w = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        raise FrequencyRequestError(f"omega must be finite numbers >= 0 [rad/s], got {show(omega)}") from None
     if np.any(~np.isfinite(w)) or np.any(w < 0):
         bad = w[~(np.isfinite(w) & (w >= 0))].ravel()[0]
-        raise ValueError(f"omega must be finite and >= 0 [rad/s], got {bad!r}")
+        raise FrequencyRequestError(f"omega must be finite and >= 0 [rad/s], got {float(bad)!r} rad/s")
     if scaling == "raw":
         if form == "explicit":
             return delta_explicit(beam, omega)

@@ -80,6 +80,7 @@ import numpy as np
 import scipy.linalg
 
 from .beam import CantileverBeam
+from ._validate import show
 from .errors import FrequencyRequestError
 
 __all__ = [
@@ -98,18 +99,18 @@ def _validate_int(value, name: str, minimum: int, rule: str) -> int:
     """Return ``value`` as an ``int`` if it is an integer (not bool) >= ``minimum``, else raise."""
     if isinstance(value, bool) or not isinstance(value, Integral):
         raise FrequencyRequestError(
-            f"{name} must be an integer {rule}, got {value!r} of type {type(value).__name__}"
+            f"{name} must be an integer {rule}, got {show(value)} of type {type(value).__name__}"
         )
     v = int(value)
     if v < minimum:
-        raise FrequencyRequestError(f"{name} must be an integer {rule}, got {v!r}")
+        raise FrequencyRequestError(f"{name} must be an integer {rule}, got {show(v)}")
     return v
 
 
 def _validate_torsion_order(torsion_order) -> int:
     if isinstance(torsion_order, bool) or not isinstance(torsion_order, Integral) or int(torsion_order) not in _TORSION_ORDERS:
         raise FrequencyRequestError(
-            f"torsion_order must be 1 (linear) or 2 (quadratic), got {torsion_order!r}"
+            f"torsion_order must be 1 (linear) or 2 (quadratic), got {show(torsion_order)}"
         )
     return int(torsion_order)
 
@@ -126,15 +127,15 @@ def _validate_h(h) -> float:
     try:
         v = float(h)
     except (TypeError, ValueError):
-        raise FrequencyRequestError(f"h must be a finite element length > 0 [m], got {h!r}") from None
+        raise FrequencyRequestError(f"h must be a finite element length > 0 [m], got {show(h)}") from None
     if not (math.isfinite(v) and v > 0.0):
-        raise FrequencyRequestError(f"h must be a finite element length > 0 [m], got {h!r}")
+        raise FrequencyRequestError(f"h must be a finite element length > 0 [m], got {show(h)}")
     return v
 
 
 def _validate_method(method) -> str:
     if method not in _METHODS:
-        raise FrequencyRequestError(f"method must be one of {list(_METHODS)}, got {method!r}")
+        raise FrequencyRequestError(f"method must be one of {list(_METHODS)}, got {show(method)}")
     return method
 
 
@@ -652,19 +653,19 @@ def convergence_study(
     if ex.ndim != 1 or ex.size == 0:
         raise FrequencyRequestError(f"exact must be a non-empty 1-D array of frequencies [rad/s], got shape {ex.shape}")
     if not np.all(np.isfinite(ex)) or np.any(ex <= 0.0):
-        raise FrequencyRequestError(f"exact frequencies must be finite and > 0 [rad/s], got {ex.tolist()!r}")
+        raise FrequencyRequestError(f"exact frequencies must be finite and > 0 [rad/s], got {show(ex)}")
     if np.any(np.diff(ex) < 0.0):
         raise FrequencyRequestError(
-            f"exact frequencies must be ascending (mode order) [rad/s], got {ex.tolist()!r}"
+            f"exact frequencies must be ascending (mode order) [rad/s], got {show(ex)}"
         )
     try:
         mesh_list = list(elements)
     except TypeError:
-        raise FrequencyRequestError(f"elements must be a sequence of integers >= 1, got {elements!r}") from None
+        raise FrequencyRequestError(f"elements must be a sequence of integers >= 1, got {show(elements)}") from None
     meshes = sorted(_validate_int(e, "elements", 1, ">= 1 (number of finite elements)") for e in mesh_list)
     if len(meshes) < 2 or len(set(meshes)) != len(meshes):
         raise FrequencyRequestError(
-            f"elements must hold at least two distinct mesh sizes (integers >= 1), got {mesh_list!r}"
+            f"elements must hold at least two distinct mesh sizes (integers >= 1), got {show(mesh_list)}"
         )
     n = ex.size
     omega = np.array(

@@ -28,6 +28,7 @@ import numpy as np
 
 from ._jit import njit
 from .determinant import _explicit_normalised, normalised_delta
+from ._validate import show
 from .errors import CertificationError, FrequencyRequestError
 from .roots import beam_constants
 from .stiffness import count_below, elements_for
@@ -234,7 +235,7 @@ def _certify(beam, roots: np.ndarray, top: float):
                 fixed.extend(group.tolist())
             elif d < group.size and d >= 0 and group.size:
                 raise CertificationError(
-                    f"Delta has a root at omega = {group[0]!r} rad/s that the Wittrick-Williams count does not "
+                    f"Delta has a root at omega = {float(group[0])!r} rad/s that the Wittrick-Williams count does not "
                     f"confirm (J = {prev_j} below and {int(j)} above); the beam data may be at the limit of double "
                     "precision"
                 )
@@ -245,20 +246,20 @@ def _certify(beam, roots: np.ndarray, top: float):
             prev_p, prev_j, start = float(p), int(j), e
         roots = np.sort(np.asarray(fixed, dtype=float))
     raise CertificationError(
-        f"could not reconcile the roots of Delta with the Wittrick-Williams count below {top!r} rad/s"
+        f"could not reconcile the roots of Delta with the Wittrick-Williams count below {float(top)!r} rad/s"
     )
 
 
 def validate_count(n, name: str = "n") -> int:
     """``n`` as an int if it is a whole number >= 1 (not a bool), else :class:`FrequencyRequestError`."""
     if isinstance(n, (bool, np.bool_)):
-        raise FrequencyRequestError(f"{name} must be a whole number >= 1, got {n!r}")
+        raise FrequencyRequestError(f"{name} must be a whole number >= 1, got {show(n)}")
     try:
         n_int = operator.index(n)
     except TypeError:
-        raise FrequencyRequestError(f"{name} must be a whole number >= 1, got {n!r}") from None
+        raise FrequencyRequestError(f"{name} must be a whole number >= 1, got {show(n)}") from None
     if n_int < 1:
-        raise FrequencyRequestError(f"{name} must be a whole number >= 1, got {n!r}")
+        raise FrequencyRequestError(f"{name} must be a whole number >= 1, got {show(n)}")
     return n_int
 
 
@@ -276,14 +277,14 @@ def validate_request_count(n, name: str = "n") -> int:
 def _validate_request(n, omega_max):
     if (n is None) == (omega_max is None):
         raise FrequencyRequestError(
-            f"give exactly one of n (number of frequencies) or omega_max [rad/s]; got n={n!r}, omega_max={omega_max!r}"
+            f"give exactly one of n (number of frequencies) or omega_max [rad/s]; got n={show(n)}, omega_max={show(omega_max)}"
         )
     if n is not None:
         return validate_request_count(n, "n"), None
     ok = isinstance(omega_max, (int, float, np.floating, np.integer)) and not isinstance(omega_max, (bool, np.bool_))
     w = float(omega_max) if ok else None
     if w is None or not math.isfinite(w) or w <= 0:
-        raise FrequencyRequestError(f"omega_max must be a finite number > 0 [rad/s], got {omega_max!r}")
+        raise FrequencyRequestError(f"omega_max must be a finite number > 0 [rad/s], got {show(omega_max)}")
     return None, w
 
 
@@ -420,7 +421,7 @@ def _uncoupled(beam, n, omega_max) -> Spectrum:
     if not np.array_equal(counts, expected):
         raise CertificationError(
             f"the uncoupled frequencies of eqs. (55) and (58) disagree with the Wittrick-Williams count "
-            f"(counts {counts.tolist()} where {expected.tolist()} were expected, below {top!r} rad/s)"
+            f"(counts {counts.tolist()} where {expected.tolist()} were expected, below {float(top)!r} rad/s)"
         )
     if omega_max is not None:
         return _spectrum(w, w.size, omega_max, points[:-1] if top != omega_max else points,

@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from ._jit import HAVE_NUMBA, njit, prange
+from ._validate import show
 from .errors import FrequencyRequestError
 
 __all__ = ["element_dynamic_stiffness", "elements_for", "count_below", "CLAMPED_CLAMPED_ROOT"]
@@ -304,7 +305,7 @@ def count_below(beam, omega, n_elements: int | None = None):
     try:
         w = np.asarray(omega, dtype=float)
     except (TypeError, ValueError):
-        raise FrequencyRequestError(f"omega must be finite numbers >= 0 [rad/s], got {omega!r}") from None
+        raise FrequencyRequestError(f"omega must be finite numbers >= 0 [rad/s], got {show(omega)}") from None
     bad = ~(np.isfinite(w) & (w >= 0))
     if np.any(bad):
         raise FrequencyRequestError(

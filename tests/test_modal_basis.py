@@ -64,9 +64,33 @@ def test_station_outside_beam(y, wing_modes):
 
 
 def test_bad_mode_requests(banerjee_wing):
-    for kwargs in (dict(n=0), dict(n=-1), dict(n=2.5), dict(n=3, normalization="unit")):
+    for kwargs in (dict(n=0), dict(n=-1), dict(n=2.5), dict(n=3, normalization="unit"),
+                   dict(n=3, quadrature_order=0), dict(n=3, quadrature_order=-5), dict(n=3, quadrature_order=2.5)):
         with pytest.raises(FrequencyRequestError):
             banerjee_wing.modes(**kwargs)
+
+
+def test_messages_show_plain_numbers(wing_modes, banerjee_wing):
+    """Messages print numbers as a user wrote them (7.0), never numpy reprs (np.float64(7.0))."""
+    from modal import CantileverBeam
+    from modal.fe import FiniteElementModel
+
+    cases = [
+        (StationError, lambda: wing_modes.evaluate(np.float64(7.0)), "got y = 7.0 m"),
+        (StationError, lambda: wing_modes.evaluate(np.array([1.0, 7.5])), "got y = 7.5 m"),
+        (StationError, lambda: wing_modes.evaluate("tip"), "got 'tip'"),
+        (FrequencyRequestError, lambda: banerjee_wing.modes(np.int64(0)), "got 0"),
+        (FrequencyRequestError, lambda: banerjee_wing.natural_frequencies(omega_max=np.float64(-5.0)), "got -5.0"),
+        (FrequencyRequestError, lambda: banerjee_wing.natural_frequencies(n=np.float64(2.5)), "got 2.5"),
+        (FrequencyRequestError, lambda: FiniteElementModel(banerjee_wing, np.int64(0)), "got 0"),
+        (ValueError, lambda: CantileverBeam(EI=np.float64(-1.0), GJ=9.88e5, m=35.75, I_alpha=8.65, x_alpha=0.18,
+                                            L=6.0), "got -1.0"),
+    ]
+    for cls, call, text in cases:
+        with pytest.raises(cls) as info:
+            call()
+        msg = str(info.value)
+        assert text in msg and "np." not in msg and "array(" not in msg and "\n" not in msg, msg
 
 
 # --------------------------------------------------------------------------- eqs. (23)-(24) and (4)-(5)

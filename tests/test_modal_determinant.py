@@ -269,15 +269,22 @@ def test_shape_and_scalar_handling(banerjee_wing):
 
 @pytest.mark.parametrize("kwargs", [dict(form="implicit"), dict(scaling="log"), dict(form="Explicit")])
 def test_bad_form_or_scaling(kwargs, banerjee_wing):
-    with pytest.raises(ValueError):
+    from modal import FrequencyRequestError
+
+    with pytest.raises(FrequencyRequestError) as info:  # a ValueError, in the modal hierarchy
         banerjee_wing.determinant(10.0, **kwargs)
+    assert isinstance(info.value, ValueError) and "\n" not in str(info.value)
 
 
-@pytest.mark.parametrize("omega", [-1.0, math.nan, math.inf, [1.0, -2.0]])
-def test_bad_omega(omega, banerjee_wing):
+@pytest.mark.parametrize("omega, shown", [(-1.0, "-1.0"), (math.nan, "nan"), (math.inf, "inf"), ([1.0, -2.0], "-2.0"),
+                                          (np.float64(-7.0), "-7.0"), ("fast", "'fast'")])
+def test_bad_omega(omega, shown, banerjee_wing):
+    from modal import FrequencyRequestError
+
     for form in ("explicit", "numeric"):
-        with pytest.raises(ValueError):
+        with pytest.raises(FrequencyRequestError) as info:
             banerjee_wing.determinant(omega, form=form)
+        assert f"got {shown}" in str(info.value) and "np." not in str(info.value)
 
 
 def test_no_floating_point_warnings(banerjee_wing):
