@@ -117,9 +117,9 @@ class GeneralisedAero:
     section : Section
         The section.
     integrals : ndarray, (4, n, n)
-        ``int H_i H_j dy`` [m^3/kg for mass-normalised modes], ``int H_i Psi_j dy`` [m^2/kg],
-        ``int Psi_i H_j dy`` [m^2/kg], ``int Psi_i Psi_j dy`` [m/kg], by Gauss-Legendre quadrature of the
-        basis's order.
+        ``int H_i H_j dy`` [m/kg for mass-normalised modes, whose H is in 1/sqrt(kg) and Psi in
+        1/(m sqrt(kg))], ``int H_i Psi_j dy`` [1/kg], ``int Psi_i H_j dy`` [1/kg], ``int Psi_i Psi_j dy``
+        [1/(kg m)], by Gauss-Legendre quadrature of the basis's order.
     """
 
     section: object

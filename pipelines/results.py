@@ -215,7 +215,7 @@ class RunRecord:
             "generalised aerodynamic matrices A(k), (k, mode, mode), complex: force = omega^2 A(k) q")
         put(g, "Q", fs.model.aero.Q(K_GRID), "-",
             "Q(k) = k^2 A(k), (k, mode, mode), complex: force = (V/b)^2 Q(k) q (the p-k form)")
-        put(g, "integrals", fs.model.aero.integrals, "m^3/kg, m^2/kg, m^2/kg, m/kg",
+        put(g, "integrals", fs.model.aero.integrals, "m/kg, 1/kg, 1/kg, 1/(kg m)",
             "int H_i H_j, H_i Psi_j, Psi_i H_j, Psi_i Psi_j dy")
 
     def _flutter(self, g):
