@@ -73,8 +73,14 @@ def test_design_reaches_the_margin_and_the_reanalysis_confirms_it(nominal):
     assert d.speed_optimiser == pytest.approx(d.target_speed, rel=1e-9)
     assert d.speed_reanalysis == pytest.approx(d.target_speed, rel=1e-8)
     assert d.GJ > d.GJ_nominal
-    # the first-order estimate from the sensitivity brackets the answer sensibly (V_f grows less than linearly)
-    assert 1.0 < d.GJ / d.GJ_nominal < 1.6
+    # An independent re-analysis (this file's pipeline: new exact modes, new direct flutter point) of the design.
+    # IPOPT solves to 1e-12 and the direct point to a residual of 1e-13, so V_f(GJ*) = 1.15 V_ref to 1e-9 ...
+    target = 1.15 * r.speed
+    assert pipeline({**NOMINAL, "GJ": d.GJ})[2].speed == pytest.approx(target, rel=1e-9)
+    # ... and GJ* is the smallest such GJ: 1e-5 less violates the margin, 1e-5 more meets it. dV_f/dGJ > 0
+    # ((GJ/V) dV/dGJ = 0.70 at GJ*, measured) moves V_f by 7e-6 relative, far beyond that 1e-9.
+    assert pipeline({**NOMINAL, "GJ": d.GJ * (1 - 1e-5)})[2].speed < target * (1 - 1e-6)
+    assert pipeline({**NOMINAL, "GJ": d.GJ * (1 + 1e-5)})[2].speed > target * (1 + 1e-6)
 
 
 def test_no_flutter_point_no_sensitivities():

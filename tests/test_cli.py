@@ -1,6 +1,7 @@
 """The aeromodal command line: exit codes, JSON, table, plot (pipelines.cli)."""
 
 import json
+import math
 import signal
 import subprocess
 import sys
@@ -86,25 +87,66 @@ def test_flutter_json_with_sensitivities(capsys):
     assert out["sensitivities"]["GJ"]["flutter_speed"] > 0
 
 
+# The data set of flavioluiz/ContourRoots tutorial 11 (shared/REFERENCES.md), whose exact continuous-beam strip
+# theory solution (no modal truncation) is 136.983977449 m/s at 70.033012953 rad/s.
+CONTOUR_ROOTS_STUDY = """
+[structure]
+EI = 9.773e6
+GJ = 9.876e5
+m = 35.717
+I_alpha = 8.642
+x_alpha = 0.183
+L = 6.096
+
+[aerodynamics]
+semi_chord = 0.9144
+elastic_axis = -0.34
+density = 1.225
+
+[flutter]
+modes = 6
+"""
+V_REF, W_REF = 136.983977449, 70.033012953
+# 6 exact modes truncate the untruncated solution by -2.51e-6 in V_f and +3.25e-6 in omega_f (docs/flutter.md,
+# validation table); the reference's 12 digits are exact to 4e-12. Bounds: the truncation error rounded up.
+TRUNCATION_6 = (3e-6, 4e-6)
+
+
 @pytest.mark.parametrize("method", ["pk", "k", "casadi"])
-def test_flutter_methods_agree_in_the_cli(capsys, method):
-    assert main(["flutter", GOLAND, "--json", "--method", method]) == 0
+def test_flutter_methods_agree_in_the_cli(capsys, tmp_path, method):
+    study = tmp_path / "contour_roots.toml"
+    study.write_text(CONTOUR_ROOTS_STUDY, encoding="utf-8")
+    assert main(["flutter", str(study), "--json", "--method", method]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["method"] == method
-    assert out["flutter_speed"] == pytest.approx(136.99189145, rel=1e-8)  # this code, casadi, 6 modes
+    assert out["method"] == method and out["modes"] == 6
+    assert abs(out["flutter_speed"] / V_REF - 1) < TRUNCATION_6[0]
+    assert abs(out["flutter_frequency"] / W_REF - 1) < TRUNCATION_6[1]
+
+
+def _flutter_json(capsys, path, text, *extra):
+    path.write_text(text, encoding="utf-8")
+    assert main(["flutter", str(path), "--json", *extra]) == 0
+    return json.loads(capsys.readouterr().out)
 
 
 def test_flutter_plot_and_altitude(tmp_path, capsys):
-    study = tmp_path / "high.toml"
-    study.write_text('include = "goland_1945.toml"\n[aerodynamics]\naltitude = 6000.0\n'
-                     '[flutter]\nmodes = 4\n', encoding="utf-8")
     # the study's altitude overrides the included wing's density
     png = tmp_path / "vg.png"
-    assert main(["flutter", str(study), "--plot", str(png), "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    # thinner air (ISA 6 km: 0.66011 kg/m^3) raises the flutter speed
-    assert out["flutter_speed"] > 150.0
+    high = _flutter_json(capsys, tmp_path / "high.toml", 'include = "goland_1945.toml"\n[aerodynamics]\n'
+                         'altitude = 11000.0\n[flutter]\nmodes = 4\n', "--plot", str(png))
     assert png.stat().st_size > 10_000
+    # U.S. Standard Atmosphere 1976 table at 11000 m geopotential (the altitude of aero.atmosphere):
+    # 0.36392 kg/m^3, 5 digits, so +-1.4e-5 relative. The same wing with that density typed in: V_f moves by
+    # |d ln V / d ln rho| (0.36 at sea level, docs/flutter.md; at most 1/2, V_f ~ rho^-1/2 for a heavy wing)
+    # times that, below 1e-5.
+    typed = _flutter_json(capsys, tmp_path / "typed.toml", 'include = "goland_1945.toml"\n[aerodynamics]\n'
+                          'density = 0.36392\n[flutter]\nmodes = 4\n')
+    assert high["flutter_speed"] == pytest.approx(typed["flutter_speed"], rel=1e-5)
+    # the divergence dynamic pressure does not depend on density, so V_D scales exactly with rho^-1/2 (closed
+    # form, REFERENCES.md): sea level 1.225 kg/m^3 against the table density, to half its 1.4e-5
+    sea = _flutter_json(capsys, tmp_path / "sea.toml", 'include = "goland_1945.toml"\n[flutter]\nmodes = 4\n')
+    assert high["divergence_speed"] == pytest.approx(sea["divergence_speed"] * math.sqrt(1.225 / 0.36392), rel=1e-5)
+    assert high["flutter_speed"] > sea["flutter_speed"]  # thinner air: later flutter
 
 
 def test_flutter_needs_aerodynamics(tmp_path, capsys):
