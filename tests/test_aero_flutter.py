@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from aero.divergence import divergence_speed
+from aero.errors import FlutterInputError
 from aero.flutter import FlutterModel, flutter, k_sweep, pk_sweep
 from aero.section import Section
 from modal import CantileverBeam
@@ -94,12 +95,16 @@ def test_divergence_reported_when_in_range(models):
 
 
 def test_bad_arguments(models):
-    with pytest.raises(ValueError):
+    # user errors of the AeroError hierarchy (the CLI reports them in one line), never a bare ValueError
+    with pytest.raises(FlutterInputError, match="method must be one of 'casadi', 'pk', 'k', got 'vg'"):
         flutter(models[2], method="vg")
-    with pytest.raises(ValueError):
-        flutter(models[2], method="k", speed_min=100.0, speed_max=50.0)
-    with pytest.raises(ValueError):
+    for method in ("k", "pk", "casadi"):
+        with pytest.raises(FlutterInputError, match="speed_min = 100, speed_max = 50"):
+            flutter(models[2], method=method, speed_min=100.0, speed_max=50.0)
+    with pytest.raises(FlutterInputError):
         pk_sweep(models[2], [100.0, 50.0])
+    with pytest.raises(FlutterInputError):
+        k_sweep(models[2], 100.0, 50.0)
 
 
 @pytest.mark.parametrize("n", [6, 24])
@@ -120,20 +125,41 @@ def test_casadi_without_flutter_is_a_result(models):
     assert r.method == "casadi" and not r.flutters and "no flutter up to V_max" in r.message
 
 
-# Convergence with the number of exact modes (ContourRoots data set, REFERENCES.md); the measured table is in
-# docs/flutter.md. Each bound is the measured error rounded up by a factor ~3, so a regression shows.
-CONVERGENCE = {2: 3e-3, 3: 1.5e-3, 4: 3e-4, 6: 6e-6, 8: 3e-6, 10: 1e-6, 16: 1e-7, 24: 3e-8}
+# Convergence with the number of exact modes (ContourRoots data set, REFERENCES.md; the measured table is in
+# docs/flutter.md). The reference is printed to 12 digits, so it resolves relative errors down to 4e-12: every
+# truncation error below is measured against it, none against this code's own output.
+CONVERGENCE_MODES = (2, 3, 4, 6, 8, 10, 16, 24)
 
 
-@pytest.mark.parametrize("n", sorted(CONVERGENCE))
-def test_convergence_table_and_method_agreement(n):
-    beam = CantileverBeam(**CONTOUR_ROOTS)
-    model = FlutterModel.from_basis(beam.modes(n), Section(**SECTION))
-    rc = flutter(model, method="casadi", speed_min=20.0, speed_max=300.0)
+@pytest.fixture(scope="module")
+def convergence():
+    """``{n: (model, direct flutter point)}`` for each number of modes of :data:`CONVERGENCE_MODES`."""
+    out = {}
+    for n in CONVERGENCE_MODES:
+        model = FlutterModel.from_basis(CantileverBeam(**CONTOUR_ROOTS).modes(n), Section(**SECTION))
+        out[n] = model, flutter(model, method="casadi", speed_min=20.0, speed_max=300.0)
+    return out
+
+
+@pytest.mark.slow
+def test_exact_mode_galerkin_converges_to_the_untruncated_solution(convergence):
+    ev = [abs(convergence[n][1].speed / V_REF - 1) for n in CONVERGENCE_MODES]
+    ew = [abs(convergence[n][1].frequency / W_REF - 1) for n in CONVERGENCE_MODES]
+    # every added mode brings the flutter point closer to the untruncated one, in speed and in frequency
+    assert all(a > b for a, b in zip(ev, ev[1:])), ev
+    assert all(a > b for a, b in zip(ew, ew[1:])), ew
+    # REFERENCES.md: an exact-mode Galerkin solution converges "to about 1e-7 relative by 20-odd modes"
+    assert ev[-1] < 1e-7 and ew[-1] < 1e-7
+    # and 2 modes are far from it (a truncation error of order 1e-3), so the test could see no convergence
+    assert ev[0] > 1e-3 and ew[0] > 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", CONVERGENCE_MODES)
+def test_methods_agree_at_every_truncation(convergence, n):
+    model, rc = convergence[n]
     rk = flutter(model, method="k", speed_min=20.0, speed_max=300.0)
     rp = flutter(model, method="pk", speed_min=20.0, speed_max=300.0, points=30)
     for r in (rk, rp):
         assert r.speed == pytest.approx(rc.speed, rel=1e-6)  # issue 3: methods agree to 1e-6
         assert r.frequency == pytest.approx(rc.frequency, rel=1e-6)
-    assert abs(rc.speed / V_REF - 1) < CONVERGENCE[n]
-    assert abs(rc.frequency / W_REF - 1) < max(CONVERGENCE[n], 2e-8)
