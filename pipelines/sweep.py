@@ -26,15 +26,20 @@ is recorded with status "failed" and the reason; it never stops the sweep.
 from __future__ import annotations
 
 import math
+import re
+from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from .errors import PipelineError, StudyError
+from aero.flutter import STATUSES as FLUTTER_STATUSES
+
+from .errors import OutputError, PipelineError, StudyError
 from .study import SCHEMA, _suggest
 
-__all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "STATUS", "evaluate_cases", "run_sweep", "load_sweep",
-           "SweepResults", "SweepInterrupted"]
+__all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
+           "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted"]
 
 SWEEPABLE = tuple(SCHEMA["structure"]) + ("semi_chord", "elastic_axis", "density", "altitude")
 UNITS = {**{k: v.unit for k, v in SCHEMA["structure"].items()},
@@ -42,8 +47,14 @@ UNITS = {**{k: v.unit for k, v in SCHEMA["structure"].items()},
 #: result columns of every case: name -> unit
 CASE_COLUMNS = {"flutter_speed": "m/s", "flutter_frequency": "rad/s", "reduced_frequency": "-",
                 "divergence_speed": "m/s"}
-#: status codes
-STATUS = {"flutter": 0, "no flutter": 1, "failed": 2}
+#: the status of a case; its code is its index: 0 flutter, 1 no flutter up to speed_max, 2 unstable below
+#: speed_min (the flutter speed lies below the range searched), 3 failed (non-physical or unsolvable sample)
+STATUSES = tuple(FLUTTER_STATUSES) + ("failed",)
+#: status name -> code
+STATUS = {name: code for code, name in enumerate(STATUSES)}
+_STATUS_CODES = ", ".join(f"{code}: {name}" for code, name in enumerate(STATUSES))
+#: one case's results: CASE_COLUMNS (float64) and its status code (int64)
+CASE_DTYPE = np.dtype([(name, "<f8") for name in CASE_COLUMNS] + [("status", "<i8")])
 _DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high"), "lognormal": ("median", "sigma")}
 
 
@@ -111,7 +122,9 @@ def sweep_spec(study) -> SweepSpec:
     samples = sw.get("samples")
     if samples is None:
         raise StudyError(f"{fname}: [sweep] kind = \"random\" needs samples (a whole number >= 1)")
-    seed = int(sw.get("seed", 0))
+    seed = sw.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise StudyError(f"{fname}: [sweep] seed = {seed!r}: expected a whole number >= 0")
     dists = [_distribution(fname, n, params[n]) for n in names]
     values = np.empty((samples, len(names)))
     for i in range(samples):
@@ -167,19 +180,47 @@ def _distribution(fname, name, p):
 
 
 # ----------------------------------------------------------------------------------------- evaluating cases
-def evaluate_cases(base: dict, names, rows, modes: int, speed_min=None, speed_max=None) -> np.ndarray:
-    """Flutter of each case: rows of ``(flutter_speed, flutter_frequency, reduced_frequency, divergence_speed,
-    status)`` and a list of reasons. ``base`` holds the study's structure and aerodynamics values.
+def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=None, speed_max=None):
+    """The analysis of each case: a :data:`CASE_DTYPE` record per row and a list of reasons.
 
-    Runs in a worker process (local or Dask); pure function of its inputs.
+    Parameters
+    ----------
+    base : dict
+        The study's structure and aerodynamics values [SI units].
+    names : sequence of str
+        The swept parameters, in the order of ``rows``' columns.
+    rows : ndarray, (cases, parameters)
+        The swept values of each case [SI units].
+    modes : int, optional
+        Exact modes [-] (default: :data:`aero.analysis.DEFAULT_MODES`).
+    method : str, optional
+        Flutter solver, one of :data:`aero.flutter.METHODS` (default: :data:`aero.analysis.DEFAULT_METHOD`).
+    speed_min, speed_max : float, optional
+        Airspeed range [m/s] (default: :func:`aero.flutter.speed_range`).
+
+    Returns
+    -------
+    records : ndarray of CASE_DTYPE, (cases,)
+        Flutter speed [m/s], frequency [rad/s], reduced frequency [-], divergence speed [m/s] (NaN where there is
+        none) and status code (:data:`STATUS`).
+    reasons : list of str
+        Why a case did not flutter or failed ("" for a flutter point).
+
+    Every case runs :func:`aero.analysis.analyse`, the chain ``aeromodal flutter`` runs. Only the domain errors that
+    mean "this sample is non-physical or unsolvable" (:class:`modal.ModalError`, :class:`aero.errors.AeroError`)
+    make a case "failed"; anything else is a bug and propagates. Runs in a worker process (local or Dask); a pure
+    function of its inputs.
     """
-    from aero.divergence import divergence_speed
+    from aero.analysis import analyse
     from aero.errors import AeroError
-    from aero.flutter import FlutterModel, flutter
     from aero.section import Section
     from modal import CantileverBeam, ModalError
 
-    out = np.full((len(rows), 5), np.nan)
+    options = {k: v for k, v in (("modes", modes), ("method", method), ("speed_min", speed_min),
+                                 ("speed_max", speed_max)) if v is not None}
+    out = np.zeros(len(rows), dtype=CASE_DTYPE)
+    for column in CASE_COLUMNS:
+        out[column] = np.nan
     reasons = []
     for i, row in enumerate(rows):
         p = dict(base)
@@ -192,32 +233,43 @@ def evaluate_cases(base: dict, names, rows, modes: int, speed_min=None, speed_ma
         try:
             beam = CantileverBeam(**{k: p[k] for k in SCHEMA["structure"]})
             section = Section(p["semi_chord"], p["elastic_axis"], density=p.get("density"), altitude=p.get("altitude"))
-            basis = beam.modes(modes)
-            model = FlutterModel.from_basis(basis, section)
-            div = divergence_speed(model.aero, basis)
-            vdiv = div.speed if div.diverges else None
-            r = flutter(model, method="casadi", speed_min=speed_min, speed_max=speed_max, points=60,
-                        divergence_speed=vdiv)
-            out[i, 3] = np.nan if vdiv is None else vdiv
-            if r.flutters:
-                out[i, :3] = r.speed, r.frequency, r.reduced_frequency
-                out[i, 4] = STATUS["flutter"]
-                reasons.append("")
-            else:
-                out[i, 4] = STATUS["no flutter"]
-                reasons.append(r.message)
-        except (ModalError, AeroError, ValueError, ArithmeticError) as exc:
-            out[i, 4] = STATUS["failed"]
-            reasons.append(f"{type(exc).__name__}: {exc}")
+            # curves=False: for "casadi" the direct point is seeded by the k-method instead of the p-k diagram;
+            # both solve the same equation there (test_a_sweep_case_equals_aeromodal_flutter checks 1e-12)
+            a = analyse(beam, section, curves=False, **options)
+        except (ModalError, AeroError) as exc:
+            out["status"][i] = STATUS["failed"]
+            reasons.append(_one_line(f"{type(exc).__name__}: {exc}"))
+            continue
+        r = a.result
+        vdiv = a.divergence_speed
+        out["divergence_speed"][i] = np.nan if vdiv is None else vdiv
+        out["status"][i] = STATUS[r.status]
+        if r.status == "flutter":
+            out["flutter_speed"][i], out["flutter_frequency"][i] = r.speed, r.frequency
+            out["reduced_frequency"][i] = r.reduced_frequency
+            reasons.append("")
+        else:
+            reasons.append(_one_line(r.message))
     return out, reasons
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
 
 
 # ------------------------------------------------------------------------------------------------- running
 FORMAT = "aeromodal-sweep"
+#: 2: statuses of aero.flutter.STATUSES + "failed" (1 had 0 flutter, 1 no flutter, 2 failed); /input/includes
+FORMAT_VERSION = 2
 
 
 class SweepInterrupted(PipelineError):
-    """A sweep stopped before the end (Ctrl-C, a killed worker, a lost scheduler); ``--resume`` continues it."""
+    """A sweep stopped before the end (Ctrl-C, SIGTERM, a killed worker, a lost scheduler); ``--resume``
+    continues it from its checkpoint."""
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C: the sweep stops, keeping its checkpoint."""
 
 
 def _base_values(study) -> dict:
@@ -230,8 +282,8 @@ def _base_values(study) -> dict:
     return base
 
 
-def _chunk_task(base, names, rows, modes, speed_min, speed_max, start):
-    out, reasons = evaluate_cases(base, names, rows, modes, speed_min, speed_max)
+def _chunk_task(base, names, rows, modes, method, speed_min, speed_max, start):
+    out, reasons = evaluate_cases(base, names, rows, modes, method, speed_min, speed_max)
     return start, out, reasons
 
 
@@ -264,22 +316,206 @@ class _Progress:
             self.stream.flush()
 
 
-def _checkpoint_open(part, spec, digest, resume: bool):
-    import h5py
+# ---------------------------------------------------------------------------------------------- checkpoint
+CHECKPOINT_FORMAT = "aeromodal-sweep-checkpoint"
+CHECKPOINT_VERSION = 1
+_HEADER = "header.json"
+_CHUNK = re.compile(r"^chunk-(?P<start>[0-9]{9,})\.json$")
 
-    if resume and part.is_file():
-        f = h5py.File(part, "r+")
-        if f.attrs.get("input_digest") != digest or f["results"].shape[0] != spec.cases:
-            f.close()
-            raise StudyError(f"{part.name}: the checkpoint belongs to another study or sweep; remove it or run "
-                             "without --resume")
-        return f
-    f = h5py.File(part, "w")
-    f.attrs["input_digest"] = digest
-    f.create_dataset("results", data=np.full((spec.cases, 5), np.nan))
-    f.create_dataset("done", data=np.zeros(spec.cases, dtype=bool))
-    f.create_dataset("reasons", shape=(spec.cases,), dtype=h5py.string_dtype())
-    return f
+
+def _pid_alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):  # someone else's process, or not ours to judge
+        return True
+    return True
+
+
+def _write_file(path, text: str) -> None:
+    """Write ``path`` whole or not at all: a temporary name in the same directory, fsync, rename."""
+    import os
+
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _stale(name: str, pattern) -> bool:
+    """A temporary of ``pattern`` (``...<pid>...``) whose process no longer exists."""
+    m = pattern.match(name)
+    return m is not None and not _pid_alive(int(m["pid"]))
+
+
+class _Checkpoint:
+    """The checkpoint of a running sweep: the directory ``<output>.part/``, valid at every instant.
+
+    * ``header.json``: format, input digest, cases, chunk size, parameters. The directory is created under a
+      temporary name with its header and then renamed into place, so ``<output>.part`` always has a header.
+    * ``chunk-<start>.json``: the records and reasons of the cases ``start ...`` of one finished chunk, each written
+      to a temporary name (``.chunk-<start>.json.<pid>.tmp``), fsynced and renamed: a half-written chunk is
+      never visible. Floats are written by ``repr``, which reads back to the same bits.
+
+    Nothing is ever rewritten in place, so a kill at any moment leaves a readable checkpoint.
+    """
+
+    _TMP = re.compile(r"^\.chunk-[0-9]+\.json\.(?P<pid>[0-9]+)\.tmp$|^\.header\.json\.(?P<hpid>[0-9]+)\.tmp$")
+
+    def __init__(self, path, header):
+        self.path, self.header = path, header
+
+    @staticmethod
+    def _new_dir_pattern(path):
+        return re.compile(rf"^\.{re.escape(path.name)}\.(?P<pid>[0-9]+)\.new$")
+
+    @classmethod
+    def create(cls, path, header: dict) -> "_Checkpoint":
+        import json
+        import os
+        import shutil
+
+        parent = path.parent
+        pattern = cls._new_dir_pattern(path)
+        for entry in os.scandir(parent):  # directories of creations killed before their rename
+            if entry.is_dir(follow_symlinks=False) and _stale(entry.name, pattern):
+                shutil.rmtree(entry.path, ignore_errors=True)
+        tmp = parent / f".{path.name}.{os.getpid()}.new"
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        tmp.mkdir()
+        try:
+            _write_file(tmp / _HEADER, json.dumps(header, sort_keys=True))
+            os.rename(tmp, path)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return cls(path, header)
+
+    @classmethod
+    def open(cls, path, header: dict) -> "_Checkpoint":
+        """The checkpoint at ``path`` if it belongs to the sweep described by ``header``; a one-line error
+        (:class:`OutputError` unreadable, :class:`StudyError` another study's) otherwise."""
+        import json
+
+        what = f"{path.name}"
+        if not path.is_dir():
+            raise OutputError(f"{what} is not a sweep checkpoint directory of this aeromodal version (an older "
+                              "sweep's checkpoint file?): pass --force to discard it and start again")
+        try:
+            found = json.loads((path / _HEADER).read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise OutputError(f"{what}/{_HEADER} is missing or unreadable ({type(exc).__name__}): not a sweep "
+                              "checkpoint; pass --force to discard it and start again") from None
+        if not isinstance(found, dict) or found.get("format") != CHECKPOINT_FORMAT:
+            raise OutputError(f"{what} is not an aeromodal sweep checkpoint: pass --force to discard it and start "
+                              "again")
+        if found.get("version") != CHECKPOINT_VERSION:
+            raise OutputError(f"{what} is a checkpoint of version {found.get('version')!r}, this aeromodal writes "
+                              f"{CHECKPOINT_VERSION}: pass --force to discard it and start again")
+        if any(found.get(k) != header[k] for k in ("input_digest", "cases", "parameters", "kind")):
+            raise StudyError(f"{what}: the checkpoint belongs to another sweep: the study, its includes or the "
+                             "aeromodal code changed since (input digest differs), or its cases or parameters differ; "
+                             "pass --force to discard it and start again")
+        if not isinstance(found.get("chunk"), int) or found["chunk"] < 1:
+            raise OutputError(f"{what}/{_HEADER}: chunk = {found.get('chunk')!r} is not a whole number >= 1: pass "
+                              "--force to discard it and start again")
+        return cls(path, found)
+
+    @property
+    def chunk(self) -> int:
+        return self.header["chunk"]
+
+    def _chunk_path(self, start):
+        return self.path / f"chunk-{start:09d}.json"
+
+    def finished(self, cases: int) -> dict:
+        """``start -> (records, reasons)`` of every readable finished chunk. Temporaries of dead writers are
+        removed; a chunk file that does not read back as one of this sweep's is logged and left out (its cases are
+        computed again: each case is a pure function of the inputs)."""
+        import json
+        import logging
+        import os
+
+        log = logging.getLogger("aeromodal")
+        out = {}
+        for entry in os.scandir(self.path):
+            m = self._TMP.match(entry.name)
+            if m is not None:
+                if not _pid_alive(int(m["pid"] or m["hpid"])):
+                    os.unlink(entry.path)
+                continue
+            m = _CHUNK.match(entry.name)
+            if m is None:
+                continue
+            start = int(m["start"])
+            n = min(self.chunk, cases - start)
+            try:
+                doc = json.loads(Path(entry.path).read_text(encoding="utf-8"))
+                if start % self.chunk or n < 1 or doc["start"] != start or len(doc["rows"]) != n \
+                        or len(doc["reasons"]) != n:
+                    raise ValueError("wrong cases")
+                records = np.array([tuple(r) for r in doc["rows"]], dtype=CASE_DTYPE)
+                reasons = [str(r) for r in doc["reasons"]]
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                log.warning("%s/%s is not a readable chunk of this sweep (%s); computing its cases again",
+                            self.path.name, entry.name, exc)
+                continue
+            out[start] = records, reasons
+        return out
+
+    def record(self, start: int, records, reasons) -> None:
+        """Store one finished chunk (atomically)."""
+        import json
+
+        doc = {"start": int(start), "rows": records.tolist(), "reasons": list(reasons)}
+        _write_file(self._chunk_path(start), json.dumps(doc))
+
+    def remove(self) -> None:
+        _remove_checkpoint(self.path)
+
+
+def _remove_checkpoint(path) -> None:
+    """Delete a checkpoint: an old-format checkpoint file, or this format's directory and only the files it
+    writes; anything else in it is the user's and stops the removal with :class:`OutputError`."""
+    import os
+
+    if not path.is_dir() or path.is_symlink():
+        path.unlink()
+        return
+    for entry in os.scandir(path):
+        if entry.name == _HEADER or _CHUNK.match(entry.name) or _Checkpoint._TMP.match(entry.name):
+            os.unlink(entry.path)
+    try:
+        path.rmdir()
+    except OSError:
+        raise OutputError(f"{path.name} holds files aeromodal did not write; move them away and run again") from None
+
+
+# ------------------------------------------------------------------------------------------------- running
+def _whole(name: str, value, default=None) -> int:
+    """``value`` as a count >= 1: a one-line :class:`PipelineError` for a number < 1, TypeError for a non-int."""
+    import numbers
+
+    if value is None:
+        return default
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an int, got {type(value).__name__}")
+    if value < 1:
+        raise PipelineError(f"{name} {int(value)}: need a whole number >= 1")
+    return int(value)
 
 
 def run_sweep(study, output, workers: int | None = None, scheduler: str | None = None, dask_local: bool = False,
@@ -289,12 +525,13 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
     Parameters
     ----------
     study : Study
-        With ``[sweep]``, ``[structure]`` and ``[aerodynamics]``.
+        With ``[sweep]``, ``[structure]`` and ``[aerodynamics]``; ``[flutter]`` modes, method, speed_min and
+        speed_max apply to every case.
     output : path-like
-        Result file. While running, results are checkpointed to ``<output>.part``; the final file is written
-        (atomically) when every case is done.
+        Result file [path]. While running, finished chunks are checkpointed in the directory ``<output>.part``
+        (see :class:`_Checkpoint`); the final file is written (atomically) when every case is done.
     workers : int, optional
-        Processes (local) or Dask workers; default all cores. 1 runs in this process.
+        Processes (local) or Dask workers [-], >= 1; default all cores. 1 runs in this process.
     scheduler : str, optional
         Address of a Dask scheduler (``tcp://host:port``).
     dask_local : bool
@@ -302,69 +539,240 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
     resume : bool
         Continue from the checkpoint of an interrupted run, without recomputing finished cases.
     force : bool
-        Overwrite an existing ``output``.
+        Overwrite an existing ``output``; discard an existing checkpoint unless ``resume``.
     chunk : int
-        Cases per task.
+        Cases per task [-], >= 1 (a resumed sweep keeps its checkpoint's).
     progress : bool, optional
         Show a progress bar (default: when stderr is a terminal).
+
+    Returns
+    -------
+    spec : SweepSpec
+    records : ndarray of CASE_DTYPE, (cases,)
+        Per case: flutter_speed [m/s], flutter_frequency [rad/s], reduced_frequency [-], divergence_speed [m/s],
+        status (:data:`STATUS`).
+    reasons : list of str
+        Why each case did not flutter or failed ("" for a flutter point).
+
+    Ctrl-C, SIGTERM, a killed worker and a lost Dask scheduler or worker raise :class:`SweepInterrupted` and keep
+    the checkpoint; any other exception (a bug) propagates as itself.
     """
     import os
     import sys
-    from pathlib import Path
 
     from ._io import check_target
     from .results import input_digest
 
     spec = sweep_spec(study)
     base = _base_values(study)
+    workers = _whole("--workers", workers, os.cpu_count() or 1)
+    chunk = _whole("chunk", chunk)
     out = Path(output)
-    check_target(out, force)
     part = out.with_name(out.name + ".part")
-    if part.exists() and not resume:
+    digest = input_digest(study)
+    header = {"format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "input_digest": digest,
+              "cases": spec.cases, "chunk": chunk, "parameters": list(spec.names), "kind": spec.kind}
+    if resume and out.is_file() and part.exists():
+        finished = _finished_before(out, part, header)
+        if finished is not None:  # killed after writing the result, before removing the checkpoint
+            return finished
+    check_target(out, force, inputs=[study.path, *study.included])
+    if os.path.lexists(part) and not resume:
         if not force:
             raise StudyError(f"{part.name} exists (an interrupted sweep): pass --resume to continue it or --force "
                              "to start again")
-        part.unlink()
-    digest = input_digest(study)
-    modes = study.get("flutter", "modes", 6)
+        _remove_checkpoint(part)
+    if resume and os.path.lexists(part):
+        try:
+            ck = _Checkpoint.open(part, header)
+        except PipelineError:
+            if not force:
+                raise
+            _remove_checkpoint(part)  # --resume --force: a checkpoint that cannot be continued is discarded
+            ck = _Checkpoint.create(part, header)
+    else:
+        ck = _Checkpoint.create(part, header)
+    chunk = ck.chunk
+    finished = ck.finished(spec.cases)
+    modes = study.get("flutter", "modes")
+    method = study.get("flutter", "method")
     vmin, vmax = study.get("flutter", "speed_min"), study.get("flutter", "speed_max")
-    workers = workers or os.cpu_count() or 1
-    f = _checkpoint_open(part, spec, digest, resume)
-    try:
-        done = f["done"][()]
-        todo = [i for i in range(0, spec.cases, chunk) if not done[i : i + chunk].all()]
-        bar = _Progress(spec.cases, int(done.sum()), sys.stderr,
-                        sys.stderr.isatty() if progress is None else progress)
-        tasks = [(base, spec.names, spec.values[i : i + chunk], modes, vmin, vmax, i) for i in todo]
+    todo = [i for i in range(0, spec.cases, chunk) if i not in finished]
+    bar = _Progress(spec.cases, sum(len(r) for _, r in finished.values()), sys.stderr,
+                    sys.stderr.isatty() if progress is None else progress)
+    tasks = [(base, spec.names, spec.values[i : i + chunk], modes, method, vmin, vmax, i) for i in todo]
 
-        def record(start, res, reasons):
-            n = len(reasons)
-            f["results"][start : start + n] = res
-            f["reasons"][start : start + n] = reasons
-            d = f["done"][()]
-            d[start : start + n] = True
-            f["done"][...] = d
-            f.flush()
-            bar.update(n)
+    def record(start, records, reasons):
+        ck.record(start, records, reasons)
+        finished[start] = records, reasons
+        bar.update(len(reasons))
+
+    def stopped(why):
+        bar.close()
+        n = sum(len(r) for _, r in finished.values())
+        return SweepInterrupted(f"sweep {why} after {n} of {spec.cases} cases; the checkpoint {part.name} keeps "
+                                "them: run again with --resume")
+
+    lost = _lost_worker_errors(scheduler or dask_local)
+    try:
+        with _interrupts_once():
+            _execute(tasks, record, workers, scheduler, dask_local, _stop_after)
+    except KeyboardInterrupt as exc:
+        raise stopped("interrupted" + (" (SIGTERM)" if isinstance(exc, _Terminated) else "")) from None
+    except lost as exc:
+        raise stopped(f"stopped ({type(exc).__name__}: {_one_line(exc)})") from None
+    bar.close()
+    records = np.concatenate([finished[i][0] for i in sorted(finished)]) if finished else np.zeros(0, CASE_DTYPE)
+    reasons = [r for i in sorted(finished) for r in finished[i][1]]
+    _write_sweep(out, study, spec, records, reasons)
+    ck.remove()
+    return spec, records, reasons
+
+
+def _finished_before(out, part, header):
+    """The result of a sweep whose final file was written but whose checkpoint was not yet removed (killed in
+    between): ``(spec, records, reasons)`` with the checkpoint removed, or None when ``out`` is not that."""
+    from .results import ResultsFileError
+
+    try:
+        _Checkpoint.open(part, header)
+        r = load_sweep(out)
+    except (PipelineError, ResultsFileError):
+        return None
+    if r.input_digest != header["input_digest"] or r.cases != header["cases"]:
+        return None
+    _remove_checkpoint(part)
+    spec = SweepSpec(r.kind, tuple(r.parameters), _ro(np.stack(list(r.parameters.values()), axis=1)),
+                     r.seed)
+    return spec, r.records, list(r.reason_text)
+
+
+def _lost_worker_errors(dask: bool) -> tuple:
+    """The exceptions that mean "a worker or the scheduler was lost": the sweep can resume."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    errors = [BrokenProcessPool]
+    if dask:
+        from concurrent.futures import CancelledError
 
         try:
-            _execute(tasks, record, workers, scheduler, dask_local, _stop_after)
-        except (KeyboardInterrupt, Exception) as exc:  # noqa: BLE001 - any stop keeps the checkpoint
-            bar.close()
-            finished = int(f["done"][()].sum())
-            if isinstance(exc, (StudyError, ValueError)) and not isinstance(exc, SweepInterrupted):
-                raise
-            why = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"stopped ({type(exc).__name__}: {exc})"
-            raise SweepInterrupted(f"sweep {why} after {finished} of {spec.cases} cases; the checkpoint "
-                                   f"{part.name} keeps them: run again with --resume") from None
-        bar.close()
-        results = f["results"][()]
-        reasons = [r.decode() if isinstance(r, bytes) else str(r) for r in f["reasons"][()]]
+            from distributed import KilledWorker
+            from distributed.comm.core import CommClosedError
+        except ImportError:  # pragma: no cover - run_sweep reports a missing Dask
+            pass
+        else:
+            errors += [KilledWorker, CommClosedError, CancelledError]  # CancelledError: the scheduler dropped them
+    return tuple(errors)
+
+
+@contextmanager
+def _interrupts_once():
+    """While the sweep runs (main thread only): the first Ctrl-C or SIGTERM raises KeyboardInterrupt
+    (:class:`_Terminated` for SIGTERM); later ones are ignored, so that a user pressing Ctrl-C again and again
+    cannot break the bounded shutdown that keeps the checkpoint and stops the workers."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired = []
+
+    def handler(signum, frame):
+        if fired:
+            return
+        fired.append(signum)
+        raise _Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
     finally:
-        f.close()
-    _write_sweep(out, study, spec, results, reasons, force)
-    part.unlink()
-    return spec, results, reasons
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+@contextmanager
+def _signals_deferred(*signums):
+    """Block ``signums`` in this thread (POSIX): processes started meanwhile inherit the block, so a Ctrl-C sent
+    to the terminal's process group never reaches a worker; this process gets it when the block ends."""
+    import signal
+    import threading
+
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, signums)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _worker_init(parent: int) -> None:
+    """Initializer of a local worker process: ignore Ctrl-C (the parent stops the sweep and the workers) and
+    die with the parent (``parent``, its pid) however it ends, SIGKILL included."""
+    import os
+    import signal
+    import sys
+    import threading
+    import time
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:  # the kernel kills this process when the thread that started it ends (run_sweep's, which waits)
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl: the watcher below still works
+            pass
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+    def watch():  # portable: poll the parent pid; an orphan is re-parented
+        while True:
+            time.sleep(0.2)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="aeromodal-parent-watch", daemon=True).start()
+
+
+def _stop_pool(pool, grace: float = 2.0) -> None:
+    """Stop ``pool`` now, in bounded time: cancel what is queued, terminate and then kill its processes, join
+    the pool's manager thread with a timeout. Further Ctrl-Cs during this are ignored (it cannot hang)."""
+    import signal
+    import threading
+    import time
+
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        manager = getattr(pool, "_executor_manager_thread", None)
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            if p.is_alive():
+                p.terminate()
+        deadline = time.monotonic() + grace
+        for p in processes:
+            p.join(max(0.0, deadline - time.monotonic()))
+        for p in processes:
+            if p.is_alive():
+                p.kill()
+                p.join(1.0)
+        if manager is not None:
+            manager.join(grace)  # so that the interpreter's atexit join of it returns at once
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+
+
+def _dask_quiet():
+    """Whether Dask's INFO logging is to be silenced: unless the "aeromodal" logger is at INFO or below (-v)."""
+    import logging
+
+    return logging.getLogger("aeromodal").getEffectiveLevel() > logging.INFO
 
 
 def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
@@ -379,22 +787,7 @@ def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
             raise KeyboardInterrupt  # tests: simulate Ctrl-C after some tasks
 
     if scheduler or dask_local:
-        try:
-            from distributed import Client, LocalCluster, as_completed
-        except ImportError:
-            raise StudyError("Dask is not installed: pip install 'aeromodal[dask]' (dask[distributed])") from None
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               env={k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                                                     "NUMBA_NUM_THREADS")}) if dask_local else None
-        client = Client(cluster if cluster is not None else scheduler)
-        try:
-            futures = [client.submit(_chunk_task, *t, pure=False) for t in tasks]
-            for fut in as_completed(futures):
-                handle(fut.result())
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        _execute_dask(tasks, handle, workers, scheduler, dask_local)
         return
     if workers == 1:
         for t in tasks:
@@ -402,7 +795,7 @@ def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
         return
     import multiprocessing
     import os
-    from concurrent.futures import ProcessPoolExecutor, as_completed as done_first
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     # fresh worker interpreters with one BLAS / numba thread each: with their default thread pools, two
     # workers on two cores spin against each other (measured 7x slower per case)
@@ -410,15 +803,19 @@ def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
     saved = {k: os.environ.get(k) for k in single}
     os.environ.update(single)  # kept until the pool is shut down: workers start lazily, at submission
     try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(_chunk_task, *t) for t in tasks]
-            try:
-                for fut in done_first(futures):
-                    handle(fut.result())
-            except BaseException:
-                for fut in futures:
-                    fut.cancel()
-                raise
+        import signal
+
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_worker_init, initargs=(os.getpid(),))
+        try:
+            with _signals_deferred(signal.SIGINT, signal.SIGTERM):  # workers are started here, immune to Ctrl-C
+                futures = [pool.submit(_chunk_task, *t) for t in tasks]
+            for fut in as_completed(futures):
+                handle(fut.result())
+        except BaseException:
+            _stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
     finally:
         for k, v in saved.items():
             if v is None:
@@ -427,28 +824,70 @@ def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
                 os.environ[k] = v
 
 
-def _write_sweep(out, study, spec, results, reasons, force):
+def _execute_dask(tasks, handle, workers, scheduler, dask_local):
+    import logging
+
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise PipelineError("Dask is not installed: pip install 'aeromodal[dask]' (dask[distributed])") from None
+    quiet = _dask_quiet()
+    dlog = logging.getLogger("distributed")
+    saved = dlog.level
+    if quiet:  # Dask's own config logs INFO (nanny, scheduler, worker lines) through our handler: keep errors
+        dlog.setLevel(logging.ERROR)
+    cluster = client = None
+    try:
+        if dask_local:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR if quiet else False,
+                                   env={k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                                                         "NUMBA_NUM_THREADS")})
+        try:
+            client = Client(cluster if cluster is not None else scheduler)
+        except (OSError, TimeoutError) as exc:
+            raise PipelineError(f"cannot connect to the Dask scheduler {scheduler!r} ({_one_line(exc)}): check "
+                                "--scheduler") from None
+        futures = [client.submit(_chunk_task, *t, pure=False) for t in tasks]
+        try:
+            for fut in as_completed(futures):
+                handle(fut.result())
+        except BaseException:
+            client.cancel(futures)
+            raise
+    finally:
+        if client is not None:
+            client.close(timeout=10)
+        if cluster is not None:
+            cluster.close(timeout=10)
+        dlog.setLevel(saved)
+
+
+def _write_sweep(out, study, spec, records, reasons):
     import h5py
 
     from ._io import atomic_path
     from .results import input_digest, provenance
     from .store import new_group, put
 
-    status_names = {v: k for k, v in STATUS.items()}
     with atomic_path(out, force=True) as tmp:
         with h5py.File(tmp, "w", libver=("v108", "v108"), track_order=False) as f:
-            f.attrs.update(format=FORMAT, format_version=1, kind=spec.kind, cases=spec.cases,
+            f.attrs.update(format=FORMAT, format_version=FORMAT_VERSION, kind=spec.kind, cases=spec.cases,
                            seed=-1 if spec.seed is None else spec.seed, parameters=",".join(spec.names),
-                           status_codes=", ".join(f"{c}: {n}" for c, n in sorted(status_names.items())))
+                           status_codes=_STATUS_CODES)
             for j, name in enumerate(spec.names):
                 put(f, name, spec.values[:, j], UNITS[name], f"swept {name}, one entry per case")
-            for j, (name, unit) in enumerate(CASE_COLUMNS.items()):
-                put(f, name, results[:, j], unit, f"{name.replace('_', ' ')} per case (NaN: none)")
-            put(f, "status", results[:, 4].astype(np.int64), "-", "0 flutter, 1 no flutter up to V_max, 2 failed")
+            for name, unit in CASE_COLUMNS.items():
+                put(f, name, records[name], unit, f"{name.replace('_', ' ')} per case (NaN: none)")
+            put(f, "status", records["status"].astype(np.int64), "-", _STATUS_CODES)
             put(f, "reason", [r or "-" for r in reasons], "-", "why a case did not flutter or failed")
             g = new_group(f, "input")
             put(g, "study", study.text, "-", "the study file, verbatim")
+            put(g, "includes", [Path(p).read_text(encoding="utf-8") for p in study.included] or [""], "-",
+                "included files, verbatim, in order")
             g.attrs["input_digest"] = input_digest(study)
+            g.attrs["study_file"] = study.path.name
+            g.attrs["included_files"] = ",".join(Path(p).name for p in study.included)
             p = new_group(f, "provenance")
             for k, v in provenance().items():
                 p.attrs[k] = v
@@ -456,7 +895,29 @@ def _write_sweep(out, study, spec, results, reasons, force):
 
 @dataclass(frozen=True)
 class SweepResults:
-    """A sweep file read back: ``parameters`` (name -> values), ``flutter_speed`` etc. (one per case)."""
+    """A sweep file read back.
+
+    Attributes
+    ----------
+    kind : str
+        "grid" or "random".
+    parameters : dict
+        Swept parameter name -> values, one per case [SI units].
+    flutter_speed, flutter_frequency, reduced_frequency, divergence_speed : ndarray
+        Per case [m/s], [rad/s], [-], [m/s]; NaN where there is none.
+    status : ndarray of int
+        Per case, a code of :data:`STATUS` (names in :data:`STATUSES`).
+    reason : tuple of str
+        Per case, why it did not flutter or failed ("-" for a flutter point).
+    seed : int or None
+        Seed of a random sweep.
+    study_text : str
+        The study file, verbatim.
+    includes : tuple of (str, str)
+        ``(file name, text)`` of each file the study included, in order.
+    input_digest : str
+        Digest of the study, its includes and the aeromodal version.
+    """
 
     kind: str
     parameters: dict
@@ -466,10 +927,37 @@ class SweepResults:
     divergence_speed: np.ndarray
     status: np.ndarray
     reason: tuple
+    seed: int | None = None
+    study_text: str = ""
+    includes: tuple = ()
+    input_digest: str = ""
+
+    @property
+    def cases(self) -> int:
+        """Number of cases."""
+        return len(self.status)
+
+    @property
+    def records(self) -> np.ndarray:
+        """The per-case results as one :data:`CASE_DTYPE` array."""
+        out = np.zeros(self.cases, dtype=CASE_DTYPE)
+        for c in CASE_COLUMNS:
+            out[c] = getattr(self, c)
+        out["status"] = self.status
+        return out
+
+    @property
+    def reason_text(self) -> tuple:
+        """The reasons as :func:`run_sweep` returns them ("" for a flutter point)."""
+        return tuple("" if r == "-" else r for r in self.reason)
+
+    def count(self, status: str) -> int:
+        """Number of cases with ``status`` (a name of :data:`STATUSES`)."""
+        return int(np.count_nonzero(self.status == STATUS[status]))
 
 
 def load_sweep(path) -> SweepResults:
-    """Read a sweep file written by :func:`run_sweep`."""
+    """Read a sweep file written by :func:`run_sweep` (format version 1 or 2)."""
     import h5py
 
     from .results import ResultsFileError
@@ -478,11 +966,32 @@ def load_sweep(path) -> SweepResults:
         with h5py.File(path, "r") as f:
             if f.attrs.get("format") != FORMAT:
                 raise ResultsFileError(f"{str(path)!r} is not an aeromodal sweep file")
+            version = int(f.attrs.get("format_version", 1))
+            if version > FORMAT_VERSION:
+                raise ResultsFileError(f"{str(path)!r} has format_version {version}; this aeromodal reads up to "
+                                       f"{FORMAT_VERSION}: upgrade aeromodal")
             names = [n for n in str(f.attrs["parameters"]).split(",") if n]
+            status = f["status"][()]
+            if version == 1:  # 0 flutter, 1 no flutter, 2 failed
+                status = np.where(status == 2, STATUS["failed"], status)
+            g = f["input"]
+            includes = ()
+            if "includes" in g:
+                files = [n for n in _text(g.attrs.get("included_files", "")).split(",") if n]
+                includes = tuple(zip(files, (_text(t) for t in g["includes"][()])))
+            seed = int(f.attrs["seed"])
             return SweepResults(
                 str(f.attrs["kind"]), {n: f[n][()] for n in names},
-                *(f[c][()] for c in CASE_COLUMNS), f["status"][()],
-                tuple(r.decode() if isinstance(r, bytes) else str(r) for r in f["reason"][()]),
+                *(f[c][()] for c in CASE_COLUMNS), status,
+                tuple(_text(r) for r in f["reason"][()]), seed=None if seed < 0 else seed,
+                study_text=_text(g["study"][()]), includes=includes,
+                input_digest=_text(g.attrs.get("input_digest", "")),
             )
-    except (OSError, KeyError) as exc:
-        raise ResultsFileError(f"{str(path)!r} is not a readable sweep file: {exc}") from None
+    except (OSError, KeyError, ValueError, TypeError) as exc:
+        if isinstance(exc, ResultsFileError):
+            raise
+        raise ResultsFileError(f"{str(path)!r} is not a readable sweep file: {_one_line(exc)}") from None
+
+
+def _text(v) -> str:
+    return v.decode("utf-8") if isinstance(v, bytes) else str(v)
