@@ -24,7 +24,10 @@ Solved as the generalised eigenvalue problem ``K_aero v = mu K v`` (``scipy.lina
 positive definite, so no infinite eigenvalues arise even when ``K_aero`` is singular, as it is whenever some
 modes carry no twist), ``q_dyn = 1 / mu``. Because ``K_aero`` is not symmetric, ``eigh`` does not apply. The
 divergence dynamic pressure is the smallest positive real ``q_dyn``, i.e. the largest positive real ``mu``;
-eigenvalues with ``|Im mu| > imag_tol |mu|`` are not real and are ignored. If no ``mu > 0`` exists the wing
+eigenvalues with ``|Im mu| > imag_tol |mu|`` are not real and are ignored, and so are those below
+``ZERO_TOL`` times the bound ``|mu| <= ||K_aero||_2 / lambda_min(K)``: with the elastic axis at the quarter chord
+(``e = 0``) the truncated modal problem leaves residues of the continuous problem's zero (``6e-13`` against a
+bound of ``3.3e-4`` 1/Pa for 16 Goland modes) whose sign and reality depend on round-off. If no ``mu > 0`` exists the wing
 does not diverge (e.g. elastic axis ahead of the quarter chord, ``a < -1/2``): then ``dynamic_pressure`` and
 ``speed`` are ``inf``. Speed: ``V_D = sqrt(2 q_D / rho)`` [m/s].
 
@@ -44,10 +47,15 @@ import scipy.linalg
 
 from .errors import DivergenceInputError
 
-__all__ = ["Divergence", "DivergenceInputError", "static_aero_stiffness", "divergence_speed", "LIFT_SLOPE"]
+__all__ = ["Divergence", "DivergenceInputError", "static_aero_stiffness", "divergence_speed", "LIFT_SLOPE",
+           "ZERO_TOL"]
 
 LIFT_SLOPE = 2.0 * math.pi
 """Thin-aerofoil lift slope ``C_La = 2 pi`` [1/rad], the quasi-steady limit of Theodorsen's theory."""
+
+ZERO_TOL = 1e-8
+"""Eigenvalues ``mu`` below ``ZERO_TOL ||K_aero|| / lambda_min(K)`` are zero [-] (module docstring): divergence
+pressures above 1e8 times the smallest possible one (Goland: above 3e11 Pa, 7e5 m/s) are not reported."""
 
 
 @dataclass(frozen=True)
@@ -153,8 +161,12 @@ def divergence_speed(gaero, stiffness, lift_slope: float = LIFT_SLOPE, imag_tol:
     rho = float(gaero.section.density)
     mu, V = scipy.linalg.eig(Ka, K)
     finite = np.isfinite(mu)
-    scale = np.max(np.abs(mu[finite])) if np.any(finite) else 0.0
-    real = finite & (np.abs(mu.imag) <= imag_tol * np.abs(mu)) & (mu.real > 1e-12 * scale)
+    lam_min = float(np.linalg.eigvalsh(K)[0]) if n else 0.0
+    if lam_min > 0.0:  # K positive definite: |mu| <= ||K_aero|| / lambda_min(K)
+        floor = ZERO_TOL * float(np.linalg.norm(Ka, 2)) / lam_min
+    else:  # not a stiffness matrix of a stable structure: fall back to the spread of the eigenvalues
+        floor = 1e-12 * (np.max(np.abs(mu[finite])) if np.any(finite) else 0.0)
+    real = finite & (np.abs(mu.imag) <= imag_tol * np.abs(mu)) & (mu.real > floor)
     if not np.any(real):
         return Divergence(math.inf, math.inf, rho, None, np.empty(0))
     idx = np.flatnonzero(real)

@@ -369,7 +369,7 @@ def test_uncoupled_divergence_bending_is_the_static_deflection_under_the_lift(un
     np.testing.assert_allclose(Hd, Href, rtol=0, atol=1e-5 * np.abs(Href).max())
 
 
-@pytest.mark.parametrize("a, ratio", [(0.3, 0.16 / 0.8), (0.0, 0.16 / 0.5)])
+@pytest.mark.parametrize("a, ratio", [(0.3, 0.16 / 0.8), (0.0, 0.16 / 0.5), (-0.49, 0.16 / 0.01)])
 def test_divergence_scales_with_one_over_e(goland_basis, a, ratio):
     # q_D is proportional to 1/e (closed form), e = b (1/2 + a): q_D(a) = q_D(-0.34) * 0.16 / (1/2 + a).
     basis = goland_basis[16]
@@ -379,9 +379,12 @@ def test_divergence_scales_with_one_over_e(goland_basis, a, ratio):
     assert q1 / q0 == pytest.approx(ratio, rel=1e-5)
 
 
+@pytest.mark.parametrize("n", [4, 8, 16, 32])
 @pytest.mark.parametrize("a", [-0.5, -0.6, -0.9])
-def test_no_divergence_with_elastic_axis_at_or_ahead_of_quarter_chord(goland_basis, a):
-    basis = goland_basis[16]
+def test_no_divergence_with_elastic_axis_at_or_ahead_of_quarter_chord(goland_basis, a, n):
+    # at a = -0.5 (e = 0) the truncated problem leaves round-off residues of the continuous zero, which were
+    # reported as a divergence at 1.6e6 m/s (16 modes) once the modes changed in the last bits
+    basis = goland_basis[n]
     d = divergence_speed(GeneralisedAero.from_basis(basis, Section(GOLAND_B, a, density=1.225)), basis)
     assert not d.diverges
     assert d.dynamic_pressure == math.inf and d.speed == math.inf and d.mode is None
