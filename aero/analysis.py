@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from .errors import FlutterError, FlutterInputError
+from .solvers import DEFAULT_METHOD
 
 log = logging.getLogger(__name__)
 
@@ -33,8 +34,6 @@ DEFAULT_MODES = 6
 #: at every speed) and the sensitivity system grows faster still; 6-24 modes converge Goland's flutter speed to
 #: 1e-3 ... 1e-8 (docs/flutter.md); at 30 modes the p-k diagram alone takes about a minute on one core.
 MAX_MODES = 30
-#: the flutter solver unless a study or the command line says otherwise
-DEFAULT_METHOD = "casadi"
 #: speeds of the p-k sweep behind the V-g / V-f diagram (and the direct method's seed)
 CURVE_POINTS = 80
 
@@ -87,7 +86,8 @@ def validate_modes(modes) -> int:
     import numbers
 
     if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
-        raise FlutterInputError(f"modes must be a whole number 1 .. {MAX_MODES}, got {modes!r}")
+        shown = repr(modes) if isinstance(modes, str) else str(modes)  # a plain number, never a numpy repr
+        raise FlutterInputError(f"modes must be a whole number 1 .. {MAX_MODES}, got {shown}")
     if not 1 <= modes <= MAX_MODES:
         raise FlutterInputError(f"modes = {int(modes)}: a flutter analysis takes 1 .. {MAX_MODES} modes (the p-k "
                                 "diagram costs O(n^4))")

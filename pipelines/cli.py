@@ -104,6 +104,10 @@ def _flutter(args) -> int:
     from .study import load_study
 
     study = load_study(args.study)
+    if args.plot:  # before any work: a bad figure path is known now, not after the analysis
+        from ._io import check_target
+
+        check_target(args.plot, True, inputs=_study_files(study))
     want = bool(args.sensitivities or study.get("flutter", "sensitivities", False))
     fs = flutter_study(study, method=args.method, sensitivities=want)
     r, sens = fs.result, fs.sensitivities
@@ -231,6 +235,9 @@ def summary(results, times=None) -> str:
             lines.append(f"flutter ({fl.method}): {fl.message}")
         vd = results.divergence_speed
         lines.append(f"divergence: {vd:.6f} m/s" if vd else "divergence: none")
+        lo, hi = fl.speed_range
+        lines.append(f"searched {lo:.6g} .. {hi:.6g} m/s: {fl.status}"
+                     + (f"; critical: {fl.critical}" if fl.critical else ""))
     if results.sensitivities is not None and fl is not None and fl.flutters:
         s = results.sensitivities
         top = sorted(zip(s.parameters, s.values * s.flutter_speed / fl.speed), key=lambda t: -abs(t[1]))[:3]
@@ -367,6 +374,8 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
+    from aero.solvers import METHODS  # numpy-free: --help stays fast
+
     common = _OneLineParser(add_help=False)
     verbosity = common.add_mutually_exclusive_group()
     verbosity.add_argument("-v", "--verbose", action="store_true", help="log the stages")
@@ -385,7 +394,7 @@ def _parser() -> argparse.ArgumentParser:
     m.set_defaults(func=_modes)
     f = sub.add_parser("flutter", parents=[common], help="flutter speed and frequency of a study (Theodorsen strip theory)")
     f.add_argument("study", help="study file (TOML)")
-    f.add_argument("--method", choices=["casadi", "pk", "k"], help="solver (default: the study's, else casadi)")
+    f.add_argument("--method", choices=METHODS, help="solver (default: the study's, else casadi)")
     f.add_argument("--sensitivities", action="store_true", help="dV_f/dp and domega_f/dp for every parameter")
     f.add_argument("--json", action="store_true", help="print JSON instead of the summary")
     f.add_argument("--plot", metavar="FILE", help="write the V-g / V-f diagram")
@@ -397,7 +406,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="also write every figure into DIR (default with [output] figures = true: OUT_figures/)")
     r.add_argument("--force", action="store_true", help="overwrite an existing result file")
     r.add_argument("--cache", metavar="DIR", help="reuse a stored result with the same input digest and version")
-    r.add_argument("--method", choices=["casadi", "pk", "k"], help="flutter solver (default: the study's)")
+    r.add_argument("--method", choices=METHODS, help="flutter solver (default: the study's)")
     r.set_defaults(func=_run)
     sh = sub.add_parser("show", parents=[common], help="print the summary of a result file")
     sh.add_argument("results", help="result file (HDF5)")

@@ -377,6 +377,15 @@ class FlutterRecord:
     residual: float
     message: str
     curves: CurvesRecord | None
+    speed_min: float = math.nan
+    status: str = ""
+    critical: str | None = None
+
+    @property
+    def speed_range(self) -> tuple:
+        """``(speed_min, speed_max)`` [m/s]: the airspeeds searched (speed_min NaN in files written before it
+        was stored)."""
+        return (self.speed_min, self.speed_max)
 
 
 @dataclass(frozen=True)
@@ -554,15 +563,35 @@ def _read_flutter(g, rd: _Reader | None = None) -> FlutterRecord:
     n = rd.dims.get("n")
     if n is not None and not -1 <= branch < n:
         rd.fail(f"dataset {g.name}/branch = {branch} is not a branch of the {n} modes (0..{n - 1}, or -1 for none)")
-    crossings = rd.array(g, "crossings", (f"c_{g.name}", 5)) if g["crossings"].dtype.names is None else \
-        rd.array(g, "crossings", (f"c_{g.name}",), g["crossings"].dtype.kind)
+    if "crossings" in g and g["crossings"].dtype.names is not None:
+        if g["crossings"].dtype.names != CROSSING_DTYPE.names:
+            rd.fail(f"dataset {g.name}/crossings has the fields {g['crossings'].dtype.names}, expected "
+                    f"{CROSSING_DTYPE.names}")
+        crossings = rd.array(g, "crossings", (f"c_{g.name}",), g["crossings"].dtype.kind)
+    else:  # written before crossings were named records: (c, 5) floats
+        crossings = rd.array(g, "crossings", (f"c_{g.name}", 5))
+    flutters = rd.attr(g, "flutters", "b")
+    from aero.solvers import CRITICAL, STATUSES
+
+    if "status" in g.attrs:  # files written before the status was stored: stable up to speed_max, or flutter
+        status = rd.attr(g, "status", "S")
+        if status not in STATUSES:
+            rd.fail(f"attribute 'status' of {g.name} is {status!r}, expected one of {', '.join(STATUSES)}")
+        critical = rd.attr(g, "critical", "S") or None
+        if critical is not None and critical not in CRITICAL:
+            rd.fail(f"attribute 'critical' of {g.name} is {critical!r}, expected one of {', '.join(CRITICAL)}")
+        speed_min = rd.attr(g, "speed_min")
+    else:
+        status, critical, speed_min = STATUSES[0] if flutters else STATUSES[1], None, math.nan
+    if (status == STATUSES[0]) != flutters:
+        rd.fail(f"attributes of {g.name} disagree: status {status!r} but flutters = {flutters}")
     return FlutterRecord(
-        method=g.name.rsplit("/", 1)[-1], flutters=rd.attr(g, "flutters", "b"),
+        method=g.name.rsplit("/", 1)[-1], flutters=flutters,
         speed=_opt(rd.scalar(g, "speed")), frequency=_opt(rd.scalar(g, "frequency")),
         reduced_frequency=_opt(rd.scalar(g, "reduced_frequency")), branch=None if branch < 0 else branch,
         vector=rd.ro(g, "vector", ("n",), "c"), participation=rd.ro(g, "participation", ("n",)),
         crossings=_ro(crossings), speed_max=rd.attr(g, "speed_max"), residual=rd.attr(g, "residual"),
-        message=rd.attr(g, "message", "S"), curves=curves,
+        message=rd.attr(g, "message", "S"), curves=curves, speed_min=speed_min, status=status, critical=critical,
     )
 
 

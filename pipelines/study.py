@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
+from aero.solvers import METHODS
 from modal import BeamPropertyError, CantileverBeam
 
 from .errors import StudyError
@@ -74,7 +75,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "flutter": {
         "modes": Key("int", "-", False, "positive", description="number of exact modes",
                      maximum=_flutter_modes_maximum),
-        "method": Key("str", "-", False, None, ("casadi", "pk", "k"), "flutter solver"),
+        "method": Key("str", "-", False, None, METHODS, "flutter solver"),
         "speed_min": Key("float", "m/s", False, "positive", description="lowest airspeed of the sweeps"),
         "speed_max": Key("float", "m/s", False, "positive", description="highest airspeed searched"),
         "sensitivities": Key("bool", "-", description="compute dV_f/dp and domega_f/dp"),

@@ -207,3 +207,19 @@ def test_curves_flag_does_not_change_the_point(goland, nominal):
     with_curves = analyse(*goland, curves=True, basis=nominal.basis).result
     assert with_curves.speed == pytest.approx(nominal.result.speed, rel=1e-9)
     assert np.isfinite(with_curves.residual) and with_curves.residual < 1e-10
+
+
+def test_the_result_file_keeps_status_range_and_critical(tmp_path, capsys):
+    from pipelines.results import load
+
+    path = _study(tmp_path, "[flutter]\nspeed_min = 150.0\nspeed_max = 300.0\n")
+    out = tmp_path / "r.h5"
+    assert main(["run", path, "-o", str(out), "--method", "k", "-q"]) == 0
+    capsys.readouterr()
+    r = load(out).flutter
+    assert r.status == "unstable below speed_min" and not r.flutters and r.speed is None
+    assert r.speed_range == (150.0, 300.0) and r.critical == "flutter"
+    assert main(["show", str(out)]) == 0
+    shown = capsys.readouterr().out
+    assert "unstable already at speed_min = 150 m/s" in shown
+    assert "searched 150 .. 300 m/s: unstable below speed_min; critical: flutter" in shown

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..errors import FlutterError, FlutterInputError
+from ..solvers import METHODS
 from .kmethod import k_sweep
 from .model import FlutterModel
 from .pk import pk_damping, pk_point, pk_sweep
@@ -22,8 +23,6 @@ __all__ = ["flutter", "speed_range", "unstable_branches", "FlutterModel", "Flutt
            "pk_sweep", "k_sweep", "pk_point", "METHODS", "STATUSES", "CRITICAL", "SPEED_MAX_FACTOR",
            "SPEED_MIN_FRACTION"]
 
-#: the flutter solvers, the one list of their names: direct CasADi Newton, p-k sweep, k-method sweep
-METHODS = ("casadi", "pk", "k")
 #: default ``speed_max``: this times the divergence speed (or, without divergence, times ``max(omega_n) b``)
 SPEED_MAX_FACTOR = 1.5
 #: default ``speed_min``: this fraction of ``speed_max``, i.e. near zero speed, where a structure with positive

@@ -10,13 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..solvers import CRITICAL, STATUSES
+
 __all__ = ["FlutterResult", "Curves", "Crossing", "make_result", "STATUSES", "CRITICAL"]
 
-#: what a flutter search found: a flutter point in the range, a range that is stable throughout, or a range whose
-#: lowest speed is already unstable (the flutter speed lies below the range searched)
-STATUSES = ("flutter", "no flutter up to speed_max", "unstable below speed_min")
-#: the first instability with increasing speed, :attr:`FlutterResult.critical`
-CRITICAL = ("flutter", "divergence")
 
 
 @dataclass(frozen=True)
