@@ -146,7 +146,8 @@ def test_banerjee_linear_torsion_upper_bounds_and_monotone(wing):
     assert np.all(np.diff(study.omega, axis=0) < 0)
     # coupled modes with linear torsion: O(h^2)
     np.testing.assert_allclose(study.observed_rate, 2.0, atol=0.3)
-    np.testing.assert_allclose(study.relative_error, (study.omega - BANERJEE_EXACT) / BANERJEE_EXACT)
+    # the relative errors themselves, to the 4 digits printed in docs/validation.md (against the certified
+    # exact frequencies, not these 6-digit ones): tests/test_modal_validation.py::test_finite_element_tables
 
 
 def test_banerjee_quadratic_torsion_upper_bounds_and_monotone(wing):

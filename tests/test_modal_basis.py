@@ -295,9 +295,31 @@ def test_first_mode_root_moment(wing_modes, banerjee_wing):
     # first (bending) mode: the root carries the largest bending moment, the free tip none
     assert abs(M[0]) > 0 and abs(M[0]) == pytest.approx(np.abs(M).max(), rel=1e-12)
     assert abs(M[-1]) <= 1e-12 * abs(M[0])
-    # order of magnitude [N m per unit modal coordinate]: EI * (alpha/L)^2 * H_tip-scale, H ~ 1/sqrt(m L)
-    est = banerjee_wing.EI * (1.875 / banerjee_wing.L) ** 2 / math.sqrt(banerjee_wing.m * banerjee_wing.L)
-    assert 0.1 * est < abs(M[0]) < 10 * est
+
+
+def test_uncoupled_first_mode_root_moment_closed_form(banerjee_wing):
+    """x_alpha = 0: mode 1 is the Euler-Bernoulli cantilever's first mode (REFERENCES.md, closed forms),
+    phi(xi) = cosh(l xi) - cos(l xi) - s (sinh(l xi) - sin(l xi)), s = (cosh l + cos l)/(sinh l + sin l),
+    l = 1.875104069 (10 digits printed). Mass-normalised, tip up: H = phi / sqrt(m L int_0^1 phi^2), so the root
+    moment is M(0) = -EI H''(0) = -EI (l/L)^2 phi''(0)/l^2 / sqrt(...) with phi''(0)/l^2 = 2. The integral is
+    by scipy's adaptive quadrature, independent of the package's Gauss rule; tolerance 1e-8 from the 10 digits
+    of l (M is proportional to about l^2 / sqrt(int phi^2))."""
+    from scipy.integrate import quad
+
+    beam = banerjee_wing.with_(x_alpha=0.0)
+    lam = 1.875104069
+    s_ = (math.cosh(lam) + math.cos(lam)) / (math.sinh(lam) + math.sin(lam))
+
+    def phi(xi):
+        return math.cosh(lam * xi) - math.cos(lam * xi) - s_ * (math.sinh(lam * xi) - math.sin(lam * xi))
+
+    norm, _ = quad(lambda xi: phi(xi) ** 2, 0.0, 1.0, epsabs=0, epsrel=1e-13)
+    assert phi(1.0) > 0  # tip up, as the sign rule makes it
+    M0 = -beam.EI * (lam / beam.L) ** 2 * 2.0 / math.sqrt(beam.m * beam.L * norm)
+    mb = beam.modes(2)
+    assert mb.labels()[0] == "1st bending"
+    assert mb.resultants([0.0]).moment[0, 0] == pytest.approx(M0, rel=1e-8)
+    assert mb.omega[0] == pytest.approx(lam**2 / beam.L**2 * math.sqrt(beam.EI / beam.m), rel=1e-8)
 
 
 # ------------------------------------------------------------------------------------------ labels

@@ -112,11 +112,30 @@ def test_errors_hierarchy():
 
 # ------------------------------------------------------------------------------------- derived constants
 def test_c_and_mu(banerjee_wing):
-    # eq. (10): c = 1 - m x_alpha^2 / I_alpha, computed here independently
-    mu = 35.75 * 0.18**2 / 8.65
-    assert banerjee_wing.mu == pytest.approx(mu, rel=1e-15)
-    assert banerjee_wing.c == pytest.approx(1 - mu, rel=1e-15)
-    assert banerjee_wing.c + banerjee_wing.mu == pytest.approx(1.0, abs=2e-16)
+    """c of eq. (10) is the normalised determinant of the section mass matrix [[m, -m x], [-m x, I]] (eqs. 1-2):
+    det / (m I) = 1 - m x^2 / I. Evaluated here in exact rational arithmetic from the paper's decimal data
+    (section 3), so the reference is exact and the tolerance is the float64 rounding of the result."""
+    from fractions import Fraction as F
+
+    m, I, x = F("35.75"), F("8.65"), F("0.18")
+    det = m * I - (m * x) ** 2
+    c_exact = det / (m * I)
+    assert c_exact == F(1) - m * x * x / I  # the identity itself, exactly
+    assert banerjee_wing.c == pytest.approx(float(c_exact), rel=2e-16)
+    assert banerjee_wing.mu == pytest.approx(float(1 - c_exact), rel=1e-15)
+    # by hand: m x^2 = 35.75 * 0.0324 = 1.1583, c = (8.65 - 1.1583) / 8.65 = 7.4917 / 8.65
+    assert c_exact == F(74917, 86500)
+
+
+def test_c_vanishes_at_the_radius_of_gyration():
+    """c -> 0 as the mass axis reaches the radius of gyration, x_alpha -> sqrt(I_alpha/m): the section mass
+    matrix becomes singular and the beam is rejected there and beyond, on either side."""
+    r = math.sqrt(WING["I_alpha"] / WING["m"])
+    near = CantileverBeam(**{**WING, "x_alpha": r * (1 - 1e-6)})
+    assert near.c == pytest.approx(2e-6, rel=1e-6)  # 1 - (1 - d)^2 = 2d - d^2
+    for x in (r * (1 + 1e-12), -r * (1 + 1e-12), 2 * r):
+        with pytest.raises(BeamPropertyError, match="I_alpha must exceed m\\*x_alpha\\^2"):
+            CantileverBeam(**{**WING, "x_alpha": x})
 
 
 def test_mu_has_full_relative_accuracy_for_tiny_offset():

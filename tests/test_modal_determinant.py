@@ -186,12 +186,18 @@ def test_normalised_is_delta_over_positive_scale(banerjee_wing, goland_wing, mod
         assert clear.mean() > 0.95
 
 
-def test_raw_scalings(banerjee_wing):
-    w = np.linspace(1.0, 3000.0, 301)
-    np.testing.assert_array_equal(banerjee_wing.determinant(w, scaling="raw"), delta_explicit(banerjee_wing, w))
-    r = characteristic_roots(banerjee_wing, w)
-    raw_numeric = banerjee_wing.determinant(w, form="numeric", scaling="raw")
-    np.testing.assert_allclose(raw_numeric, det_b(banerjee_wing, w) / (r.alpha * r.beta * r.gamma), rtol=1e-15)
+def test_raw_scalings(banerjee_wing, modal_oracle):
+    """Both raw forms are the paper's Delta = |B| / (alpha beta gamma), checked against the oracle's own B of
+    eq. (25) (typed in from the paper, numpy.roots for the cubic, shares no code with the package). Tolerance:
+    LU of B is accurate to ~eps times the Hadamard bound of |B| (hadamard_scale); 1e-11 of it leaves room for
+    the oracle's own LU and roots."""
+    w = np.linspace(1.0, 900.0, 60)
+    had, r = hadamard_scale(banerjee_wing, w)
+    abg = r.alpha * r.beta * r.gamma
+    ref = np.array([np.linalg.det(modal_oracle.b_matrix(banerjee_wing, v)[0]) for v in w])
+    for form in ("explicit", "numeric"):
+        raw = banerjee_wing.determinant(w, form=form, scaling="raw")
+        assert np.all(np.abs(raw * abg - ref) <= 1e-11 * had), form
     assert banerjee_wing.determinant(0.0, scaling="raw") == 0.0
     assert banerjee_wing.determinant(np.array([0.0]), form="numeric", scaling="raw")[0] == 0.0
 

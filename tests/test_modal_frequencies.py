@@ -26,12 +26,13 @@ PAPER_RTOL = 1e-3
 # Project issue 2 (exact solution printed to 6 significant digits -> rtol 1e-5).
 ISSUE2_SIX = np.array([49.6147, 97.0354, 248.874, 355.588, 451.455, 610.317])
 ISSUE2_RTOL = 1e-5
-# Independent mpmath root of eq. (29), 60 digits, project verification (rounded to double here -> rtol 1e-12).
+# Independent mpmath root of eq. (29), 60 digits, project verification, rounded to double here (17 digits).
+# docs/validation.md claims agreement to 1e-15 relative: the tolerance is that claim (observed 3.3e-16).
 MPMATH_SIX = np.array(
     [49.614724582195999, 97.03542595832545, 248.87356631597333, 355.58750495799528, 451.45496737895139,
      610.31671131779074]
 )
-MPMATH_RTOL = 1e-12
+MPMATH_RTOL = 1e-15
 # Goland wing, REFERENCES.md SI set: "Coupled natural frequencies with L = 6.096 m: about 48.2, 95.7, 243.8,
 # 347.6 rad/s" (3-4 digits, 'about' -> rtol 3e-3).
 GOLAND_FOUR = np.array([48.2, 95.7, 243.8, 347.6])
