@@ -28,6 +28,7 @@ def models():
     return {n: FlutterModel.from_basis(beam.modes(n), sec) for n in (2, 6, 10, 24)}
 
 
+@pytest.mark.slow
 def test_k_method_converges_to_the_untruncated_solution(models):
     r = k_sweep(models[24], 20.0, 250.0, points=300)
     assert r.flutters and r.branch == 1  # the branch that starts as the 1st torsion mode
@@ -107,6 +108,7 @@ def test_bad_arguments(models):
         k_sweep(models[2], 100.0, 50.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [6, 24])
 def test_casadi_direct_point_agrees_with_the_k_method(models, n):
     rk = k_sweep(models[n], 20.0, 250.0, points=300)

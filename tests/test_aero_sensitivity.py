@@ -46,6 +46,7 @@ def test_the_chain_residual_vanishes_at_the_numerical_solution(nominal):
     assert FlutterSystem(*nominal).check() < 1e-12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("p", PARAMETERS)
 def test_sensitivities_match_central_differences_of_the_whole_pipeline(sens, p):
     h = 1e-5 * abs(NOMINAL[p])
@@ -65,6 +66,7 @@ def test_signs_that_physics_dictates(sens):
     assert sens.flutter_speed["x_alpha"] < 0  # centre of mass further aft: earlier flutter
 
 
+@pytest.mark.slow
 def test_design_reaches_the_margin_and_the_reanalysis_confirms_it(nominal):
     basis, sec, r = nominal
     d = minimum_torsional_stiffness(basis, sec, r, margin=0.15)

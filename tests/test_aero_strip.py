@@ -168,6 +168,7 @@ def test_section_loads_equals_time_domain_transcription(k, a):
     assert M == pytest.approx(Mr, rel=1e-11)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(
     k=st.floats(1e-3, 50.0),
@@ -211,6 +212,7 @@ def test_span_integral_symmetries(goland_basis, goland_section):
     assert np.linalg.eigvalsh(Iaa).min() > -1e-14 * np.abs(Iaa).max()
 
 
+@pytest.mark.slow
 def test_span_integrals_against_adaptive_quadrature(goland_basis, goland_section):
     basis = goland_basis[6]
     ints = GeneralisedAero.from_basis(basis, goland_section).integrals
@@ -301,6 +303,7 @@ def test_divergence_is_a_root_of_the_determinant(goland_basis, goland_section):
     assert divergence_speed(ga, basis).dynamic_pressure == d.dynamic_pressure
 
 
+@pytest.mark.slow
 def test_goland_divergence_converges_to_closed_form(goland_basis, goland_section):
     # Measured relative errors q_D(n)/q_D - 1 (REFERENCES.md closed form, 39005.75 Pa, 252.355 m/s):
     #   n = 4: 5.57e-4   8: 3.00e-5   16: 7.13e-7   32: 5.04e-8     (about n^-4; always from above)

@@ -98,6 +98,7 @@ def test_exact_matches_issue3_value():
     assert abs(theodorsen(ISSUE3_K) - ISSUE3_C) < ISSUE3_ATOL
 
 
+@pytest.mark.slow
 def test_exact_against_mpmath_log_grid():
     # mpmath at 30 digits (independent Hankel functions) over k in [1e-290, 1e9]; every evaluation branch
     # of theodorsen (small-k expansion excepted, below 1e-300) is crossed.
@@ -185,6 +186,7 @@ def test_casadi_accuracy_dense(f):
     assert np.max(np.abs(G / c.imag - 1)) < 1e-11
 
 
+@pytest.mark.slow
 def test_casadi_against_mpmath(f_derivs, mp_grid):
     k, C, _ = mp_grid
     F, G = _eval_row(f_derivs, k)[:2]
@@ -241,6 +243,7 @@ def test_casadi_first_derivative(f_derivs, mp_grid):
     assert np.max(np.abs(dG[away] / dC.imag[away] - 1)) < 1e-9
 
 
+@pytest.mark.slow
 def test_casadi_second_derivative(f_derivs):
     mp = _mp()
     k = np.array([1e-6, 1e-3, 0.05, 0.3, 1.0, 1.99, 2.0, 2.01, 5.0, 50.0, 1e3, 1e4])
@@ -270,6 +273,7 @@ def test_casadi_continuous_at_the_join(f_derivs):
     assert abs(a[2] - b[2]) < 1e-10 * abs(a[2]) and abs(a[3] - b[3]) < 1e-10 * abs(a[3])
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(st.floats(min_value=-6.0, max_value=4.0))
 def test_casadi_property_random_k(log10k):

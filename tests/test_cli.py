@@ -167,11 +167,13 @@ def test_ctrl_c_in_the_sensitivity_stage_stops_the_run(tmp_path, delay):
     p = subprocess.Popen([sys.executable, "-m", "pipelines", "run", "-v", GOLAND, "-o", str(target)],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     try:
+        seen = []
         for line in p.stderr:
+            seen.append(line)
             if "INFO: sensitivities:" in line:
                 break
         else:
-            pytest.fail(f"the sensitivity stage was never announced (exit {p.wait()})")
+            pytest.fail(f"the sensitivity stage was never announced (exit {p.wait()}): {''.join(seen[-5:])}")
         time.sleep(delay)
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=300)
