@@ -19,8 +19,13 @@ sub-tables define the cases::
   seed and its index: never on the executor, the number of workers or the order cases finish in.
 
 Any structure or aerodynamics key can be swept (``EI, GJ, m, I_alpha, x_alpha, L, semi_chord, elastic_axis,
-density, altitude``). A case whose values are non-physical (c <= 0, a density <= 0, ...) or whose analysis fails
-is recorded with status "failed" and the reason; it never stops the sweep.
+density, altitude``). Every case runs :func:`aero.analysis.analyse` with the study's ``[flutter]`` modes, method and
+speed range, and gets a status of :data:`STATUSES` (0 flutter, 1 no flutter up to speed_max, 2 unstable below
+speed_min, 3 failed). A case whose values are non-physical or unsolvable (a :class:`modal.ModalError` or
+:class:`aero.errors.AeroError`: c <= 0, a density <= 0, no convergence, ...) is "failed" with the reason; it never
+stops the sweep. Any other exception is a bug and propagates as itself. Ctrl-C, SIGTERM, a killed worker or a lost
+Dask scheduler stop the sweep with :class:`SweepInterrupted`, keeping the checkpoint (:class:`_Checkpoint`) for
+``--resume``. docs/sweeps.md describes the file, the checkpoint and the signals.
 """
 
 from __future__ import annotations
