@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ._casadi import DeferredInterrupts
 from .errors import FlutterError
 from .sensitivity import FlutterSystem
 
@@ -96,7 +97,8 @@ def minimum_torsional_stiffness(basis, section, result, margin: float = 0.15, re
     lbx[0] = 0.05  # GJ stays positive
     lbg = np.concatenate([np.zeros(nr), [target]])
     ubg = np.concatenate([np.zeros(nr), [np.inf]])
-    sol = solver(x0=np.concatenate([[1.0], system.Z0]), lbx=lbx, lbg=lbg, ubg=ubg)
+    with DeferredInterrupts():  # CasADi would swallow a Ctrl-C raised during IPOPT (aero._casadi)
+        sol = solver(x0=np.concatenate([[1.0], system.Z0]), lbx=lbx, lbg=lbg, ubg=ubg)
     stats = solver.stats()
     if not stats.get("success", False):
         raise FlutterError(f"IPOPT did not find the minimum GJ for a {100 * margin:.1f} % margin: "

@@ -19,6 +19,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .._casadi import DeferredInterrupts
 from ..errors import FlutterError
 from ..strip import coefficient_parts
 from ..theodorsen import theodorsen_sx
@@ -67,6 +68,10 @@ class DirectFlutter:
     _cache: dict = {}
 
     def __init__(self, n: int, ref: int):
+        with DeferredInterrupts():
+            self._build(n, ref)
+
+    def _build(self, n: int, ref: int):
         self.n, self.ref = n, ref
         x = ca.SX.sym("x", 2 * n + 2)
         P = ca.SX.sym("P", n + 4 * n * n + 3)
@@ -86,9 +91,11 @@ class DirectFlutter:
         return cls._cache[key]
 
     def solve(self, P, x0) -> tuple[np.ndarray, float]:
-        """Newton from ``x0``; returns ``(x, residual norm)``."""
-        x = np.asarray(self.rootfinder(x0, P)).ravel()
-        r = float(np.linalg.norm(np.asarray(self.residual(x, P)).ravel()))
+        """Newton from ``x0``; returns ``(x, residual norm)``. A Ctrl-C during the native call is delivered after it
+        (:class:`aero._casadi.DeferredInterrupts`)."""
+        with DeferredInterrupts():
+            x = np.asarray(self.rootfinder(x0, P)).ravel()
+            r = float(np.linalg.norm(np.asarray(self.residual(x, P)).ravel()))
         return x, r
 
 
