@@ -195,12 +195,16 @@ def sweep_figures(sweep, title: str = "sweep") -> dict:
     """Figures of a sweep (:class:`pipelines.sweep.SweepResults`): name -> Figure.
 
     Grid: flutter speed against each swept parameter. Random: histogram and empirical CDF of the flutter speed
-    with the 5th, 50th and 95th percentiles. Cases without flutter below V_max, or failed, are marked.
+    with the 5th, 50th and 95th percentiles. Cases without flutter below V_max, already unstable at V_min, or
+    failed, are marked.
     """
+    from .sweep import STATUS
+
     V = np.asarray(sweep.flutter_speed)
-    ok = sweep.status == 0
-    nof = sweep.status == 1
-    bad = sweep.status == 2
+    ok = sweep.status == STATUS["flutter"]
+    nof = sweep.status == STATUS["no flutter up to speed_max"]
+    low = sweep.status == STATUS["unstable below speed_min"]
+    bad = sweep.status == STATUS["failed"]
     figs = {}
     if sweep.kind == "grid":
         for name, vals in sweep.parameters.items():
@@ -210,6 +214,10 @@ def sweep_figures(sweep, title: str = "sweep") -> dict:
             top = np.nanmax(V) if ok.any() else 1.0
             if nof.any():
                 ax.plot(vals[nof], np.full(nof.sum(), top * 1.05), "^", color="C2", label="no flutter below V_max")
+            if low.any():
+                bottom = np.nanmin(V) if ok.any() else 1.0
+                ax.plot(vals[low], np.full(low.sum(), bottom * 0.95), "v", color="C1",
+                        label="unstable below speed_min")
             if bad.any():
                 ax.plot(vals[bad], np.full(bad.sum(), top * 1.05), "x", color="C3", label="failed")
             ax.set_xlabel(f"{name} [{_unit(name)}]")
@@ -223,7 +231,8 @@ def sweep_figures(sweep, title: str = "sweep") -> dict:
     v = np.sort(V[ok])
     if v.size:
         ax1.hist(v, bins=max(5, int(np.sqrt(v.size))), color="C0", edgecolor="white")
-        cdf = np.arange(1, v.size + 1) / V.size  # cases without flutter count as above every V_f
+        # cases unstable below speed_min count as below every V_f, cases without flutter (or failed) as above
+        cdf = (low.sum() + np.arange(1, v.size + 1)) / V.size
         ax2.step(v, cdf, where="post", color="C0", label="empirical CDF")
         for q in (5, 50, 95):
             pv = np.percentile(v, q)
@@ -235,8 +244,8 @@ def sweep_figures(sweep, title: str = "sweep") -> dict:
     ax2.set_xlabel("flutter speed V_f [m/s]")
     ax2.set_ylabel("fraction of cases [-]")
     ax2.set_ylim(0, 1)
-    ax1.set_title(f"{title}: {ok.sum()} of {V.size} cases flutter; {nof.sum()} none below V_max; {bad.sum()} failed",
-                  fontsize=9)
+    ax1.set_title(f"{title}: {ok.sum()} of {V.size} cases flutter; {nof.sum()} none below V_max; "
+                  f"{low.sum()} unstable below V_min; {bad.sum()} failed", fontsize=9)
     ax2.legend(fontsize=8, loc="upper left")
     figs["sweep_distribution"] = fig
     return figs

@@ -45,3 +45,26 @@ def test_same_figure_same_bytes(tmp_path):
     save(mode_shapes_figure(basis), a)
     save(mode_shapes_figure(basis), b)
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_sweep_figures_count_every_status():
+    # issue 9: the statuses are named (pipelines.sweep.STATUS); "unstable below speed_min" was drawn as "failed"
+    from types import SimpleNamespace
+
+    from pipelines.figures import sweep_figures
+    from pipelines.sweep import STATUS
+
+    codes = [STATUS[s] for s in ("flutter", "flutter", "no flutter up to speed_max", "unstable below speed_min",
+                                 "failed")]
+    nan = float("nan")
+    sweep = SimpleNamespace(kind="random", parameters={"GJ": np.linspace(9e5, 1e6, 5)},
+                            flutter_speed=np.array([130.0, 140.0, nan, nan, nan]), status=np.array(codes))
+    fig = sweep_figures(sweep, title="t")["sweep_distribution"]
+    title = fig.axes[0].get_title()
+    assert title == "t: 2 of 5 cases flutter; 1 none below V_max; 1 unstable below V_min; 1 failed"
+    # the empirical CDF starts above the case that is unstable below every flutter speed
+    x, y = fig.axes[1].lines[0].get_data()
+    np.testing.assert_allclose(y, [2 / 5, 3 / 5])
+    grid = sweep_figures(SimpleNamespace(**{**vars(sweep), "kind": "grid"}), title="t")["sweep_GJ"]
+    labels = [t.get_text() for t in grid.axes[0].get_legend().get_texts()]
+    assert labels == ["flutter speed", "no flutter below V_max", "unstable below speed_min", "failed"]
