@@ -250,7 +250,7 @@ def _gauss(order, L):
     return xi, w * L  # nodes on xi in [0, 1], weights for dy
 
 
-_CHUNK = 256  # quadrature nodes per block: bounds the memory to a few (n, _CHUNK) arrays
+_CHUNK = 1024  # quadrature nodes per block: bounds the memory to a few (n, _CHUNK) arrays, few BLAS calls
 
 
 def _quadrature(beam, shapes, order):

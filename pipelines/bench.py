@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 __all__ = ["bench_frequency_equation", "format_frequency_equation", "bench_flutter", "format_flutter", "bench_sweep",
-           "format_sweep"]
+           "format_sweep", "bench_modes", "format_modes"]
 
 #: Banerjee (1999) Table 1: c.p.u. seconds on a SUN Ultra-1 (Fortran), numerical determinant vs explicit.
 PAPER_TABLE_1 = {500: (0.076, 0.018), 1000: (0.149, 0.035), 2500: (0.367, 0.086), 5000: (0.761, 0.177)}
@@ -230,4 +230,34 @@ def format_sweep(r) -> str:
     lines.append("identical result files: " + ("yes" if len(shas) == 1 else f"NO ({len(shas)} different)"))
     if base:
         lines.append("ratios to this process: " + ", ".join(f"{x[0]} {x[1] / base:.2f}x" for x in r["rows"] if x[1]))
+    return "\n".join(lines)
+
+
+def bench_modes(beam, counts=None):
+    """Time ``natural_frequencies(n)`` and ``modes(n)`` of ``beam`` for each n of ``counts``, in one process.
+
+    Default counts: 10, 100 and :data:`modal.MAX_MODES`. Each timing is the best of three after a warm-up call
+    (:func:`_best_time` without a time budget), so that the ratios to the first count compare like with like
+    on a shared machine. Returns the timings per count.
+    """
+    import modal
+
+    counts = tuple(counts) if counts else (10, 100, modal.MAX_MODES)
+    rows = []
+    for n in counts:
+        t_freq = _best_time(lambda: beam.natural_frequencies(n), min_total=0.0)
+        t_modes = _best_time(lambda: beam.modes(n), min_total=0.0)
+        rows.append(dict(n=n, frequencies=t_freq, modes=t_modes))
+    return dict(rows=rows, machine=machine())
+
+
+def format_modes(r) -> str:
+    rows = r["rows"]
+    base = rows[0]
+    lines = [f"certified frequencies and exact modes of the Goland wing, best of 3 ({r['machine']})",
+             f"{'n':>6} {'frequencies [s]':>16} {'modes [s]':>11} {'frequencies / n=' + str(base['n']):>20} "
+             f"{'modes / n=' + str(base['n']):>14}"]
+    for row in rows:
+        lines.append(f"{row['n']:>6} {row['frequencies']:>16.4f} {row['modes']:>11.4f} "
+                     f"{row['frequencies'] / base['frequencies']:>19.1f}x {row['modes'] / base['modes']:>13.1f}x")
     return "\n".join(lines)

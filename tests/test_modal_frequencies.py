@@ -227,6 +227,7 @@ def test_fe_upper_bounds_and_convergence(banerjee_wing, wing_spectrum):
     assert np.all(fe128 - exact <= fe64 - exact)  # nested meshes: monotone from above
 
 
+@pytest.mark.slow
 @settings(max_examples=50, deadline=None)
 @given(beam=beams())
 def test_random_beams_roots_count_and_fe_bounds(beam, modal_oracle):
