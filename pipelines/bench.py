@@ -236,9 +236,20 @@ def format_sweep(r) -> str:
 def bench_modes(beam, counts=None):
     """Time ``natural_frequencies(n)`` and ``modes(n)`` of ``beam`` for each n of ``counts``, in one process.
 
-    Default counts: 10, 100 and :data:`modal.MAX_MODES`. Each timing is the best of three after a warm-up call
-    (:func:`_best_time` without a time budget), so that the ratios to the first count compare like with like
-    on a shared machine. Returns the timings per count.
+    Each timing is the best of three after a warm-up call (:func:`_best_time` without a time budget), so that
+    the ratios to the first count compare like with like on a shared machine.
+
+    Parameters
+    ----------
+    beam : modal.CantileverBeam
+        The beam [SI properties].
+    counts : sequence of int, optional
+        Numbers of modes [-], each 1..MAX_MODES; default 10, 100 and :data:`modal.MAX_MODES`.
+
+    Returns
+    -------
+    dict
+        ``rows``: one dict per count with ``n`` [-], ``frequencies`` and ``modes`` [s]; ``machine``.
     """
     import modal
 
@@ -252,6 +263,7 @@ def bench_modes(beam, counts=None):
 
 
 def format_modes(r) -> str:
+    """The modes benchmark as plain text: times [s] and ratios to the first count."""
     rows = r["rows"]
     base = rows[0]
     lines = [f"certified frequencies and exact modes of the Goland wing, best of 3 ({r['machine']})",
