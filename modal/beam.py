@@ -157,14 +157,20 @@ class CantileverBeam:
         """The first ``n`` natural frequencies, or all below ``omega_max`` [rad/s], certified none missed.
 
         Returns a :class:`modal.frequencies.Spectrum`, which behaves as a 1-D array of omega [rad/s] and also
-        carries the Wittrick-Williams certificate (``.count``, ``.certificate``).
+        carries the Wittrick-Williams certificate (``.count``, ``.certificate``). At most
+        :data:`modal.MAX_MODES` frequencies per request (by ``n`` or below ``omega_max``): a larger request
+        raises :class:`~modal.errors.FrequencyRequestError` before any work (docs/methods.md, "Limits").
         """
         from .frequencies import natural_frequencies
 
         return natural_frequencies(self, n=n, omega_max=omega_max)
 
     def modes(self, n: int, normalization: str = "mass", **kwargs):
-        """The first ``n`` exact modes as a :class:`modal.basis.ModalBasis` (mass-normalised by default)."""
+        """The first ``n`` exact modes as a :class:`modal.basis.ModalBasis` (mass-normalised by default).
+
+        ``n`` is at most :data:`modal.MAX_MODES`; a larger ``n`` raises
+        :class:`~modal.errors.FrequencyRequestError` at once.
+        """
         from .basis import ModalBasis
 
         return ModalBasis.from_beam(self, n, normalization=normalization, **kwargs)
