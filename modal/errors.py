@@ -25,7 +25,8 @@ class BeamPropertyError(ModalError, ValueError):
 
 
 class FrequencyRequestError(ModalError, ValueError):
-    """A request for frequencies or modes is ill-posed (n < 1, omega_max <= 0, both or neither given)."""
+    """A request for frequencies or modes is ill-posed (n < 1, omega_max <= 0, both or neither given, more than
+    :data:`modal.MAX_MODES` frequencies, an unknown form or scaling, a frequency < 0 or not finite)."""
 
 
 class StationError(ModalError, ValueError):
