@@ -508,6 +508,34 @@ def _caught() -> tuple:
     return (AeroError, PipelineError) + ((errors.ModalError,) if errors is not None else ())
 
 
+def _interrupted(argv, word: str, status: int) -> int:
+    """One line for an interrupt, and its exit status. Every target is already as it was (the atomic writes
+    cleaned up while the interrupt propagated).
+
+    The console script (``argv is None``) then leaves at once with :func:`os._exit`: a further Ctrl-C or SIGTERM,
+    or a late second delivery of the same one (seen from native libraries), during the interpreter's shutdown,
+    where Python's handlers are already gone, would otherwise turn 130/143 into death by the signal. A caller of
+    ``main([...])`` gets the status returned.
+    """
+    import os
+    import signal
+    import threading
+
+    if argv is None and threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+    print(f"aeromodal: {word}", file=sys.stderr)
+    if argv is None:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        logging.shutdown()
+        os._exit(status)
+    return status
+
+
 def main(argv=None) -> int:
     """Entry point of the ``aeromodal`` console script; returns the exit status.
 
@@ -536,11 +564,9 @@ def main(argv=None) -> int:
             return EXIT_USAGE
         return args.func(args)
     except KeyboardInterrupt:
-        print("aeromodal: interrupted", file=sys.stderr)
-        return EXIT_SIGINT
+        return _interrupted(argv, "interrupted", EXIT_SIGINT)
     except Terminated:
-        print("aeromodal: terminated", file=sys.stderr)
-        return EXIT_SIGTERM
+        return _interrupted(argv, "terminated", EXIT_SIGTERM)
     except BrokenPipeError:  # e.g. piped into head: stop quietly, and let nothing more be flushed into the pipe
         import os
 
@@ -562,7 +588,7 @@ def main(argv=None) -> int:
               f"(this is a bug; run with -v for the traceback)", file=sys.stderr)
         return EXIT_SOFTWARE
     finally:
-        if previous is not None:
+        if previous is not None and signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN:
             signal.signal(signal.SIGTERM, previous)
 
 

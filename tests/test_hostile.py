@@ -690,7 +690,10 @@ def test_an_interrupted_run_says_one_line_and_leaves_the_target(tmp_path, sig, s
         p.send_signal(sig)
         so, se = p.communicate(timeout=120)
         assert temporaries(tmp_path) == [], (delay, se)
-        if p.returncode == 0:  # finished before the signal arrived: a complete result
+        # finished before the signal arrived (exit 0), or it arrived during the interpreter's shutdown after main()
+        # had returned 0, where Python's handlers are gone and no program can catch it (killed by the signal,
+        # nothing printed): either way the result must be complete
+        if p.returncode == 0 or (p.returncode == -sig and se == ""):
             from pipelines.results import load
 
             assert load(out).modes.omega.size == 3
