@@ -476,7 +476,13 @@ def _input_cases(tmp_path, result2):
     os.link(res, hard)
     stations = tmp_path / "y.txt"
     stations.write_text("0\n3\n", encoding="utf-8")
+    swept = tmp_path / "sw.toml"
+    swept.write_text('include = "base.toml"\n[flutter]\nmodes = 2\n[sweep]\nkind = "grid"\n'
+                     '[sweep.parameters]\nGJ = { values = [9.876e5] }\n', encoding="utf-8")
     return {
+        "sweep_onto_study": (["sweep", swept, "-o", swept, "--force", "--workers", "1"], swept),
+        "sweep_onto_include": (["sweep", swept, "-o", base, "--force", "--workers", "1"], base),
+        "flutter_plot_onto_study": (["flutter", study, "--plot", study], study),
         "run_onto_study": (["run", study, "-o", study, "--force"], study),
         "run_onto_include": (["run", study, "-o", base, "--force"], base),
         "run_onto_symlink_of_study": (["run", study, "-o", link, "--force"], study),
@@ -489,7 +495,7 @@ def _input_cases(tmp_path, result2):
     }
 
 
-CASES = ["run_onto_study", "run_onto_include", "run_onto_symlink_of_study", "run_onto_study_relative",
+CASES = ["sweep_onto_study", "sweep_onto_include", "flutter_plot_onto_study", "run_onto_study", "run_onto_include", "run_onto_symlink_of_study", "run_onto_study_relative",
          "export_onto_result", "export_onto_hard_link", "export_onto_stations_file",
          "modes_plot_onto_study"]
 
