@@ -508,7 +508,7 @@ def _caught() -> tuple:
     return (AeroError, PipelineError) + ((errors.ModalError,) if errors is not None else ())
 
 
-def _interrupted(argv, word: str, status: int) -> int:
+def _interrupted(argv, message: str, status: int) -> int:
     """One line for an interrupt, and its exit status. Every target is already as it was (the atomic writes
     cleaned up while the interrupt propagated).
 
@@ -524,7 +524,7 @@ def _interrupted(argv, word: str, status: int) -> int:
     if argv is None and threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
-    print(f"aeromodal: {word}", file=sys.stderr)
+    print(f"aeromodal: {message}", file=sys.stderr)
     if argv is None:
         for stream in (sys.stdout, sys.stderr):
             try:
@@ -577,6 +577,9 @@ def main(argv=None) -> int:
         return 0
     except Exception as exc:  # noqa: BLE001 - a domain error is the user's; anything else is a bug, never status 2
         if isinstance(exc, _caught()):
+            status = getattr(exc, "exit_status", EXIT_USAGE)
+            if status in (EXIT_SIGINT, EXIT_SIGTERM):  # an interrupted sweep: its checkpoint is kept
+                return _interrupted(argv, _one_line(exc), status)
             print(f"aeromodal: error: {_one_line(exc)}", file=sys.stderr)
             return EXIT_USAGE
         log.debug("internal error", exc_info=True)

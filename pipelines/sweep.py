@@ -270,7 +270,15 @@ FORMAT_VERSION = 2
 
 class SweepInterrupted(PipelineError):
     """A sweep stopped before the end (Ctrl-C, SIGTERM, a killed worker, a lost scheduler); ``--resume``
-    continues it from its checkpoint."""
+    continues it from its checkpoint.
+
+    ``exit_status`` is the command's exit status: 130 for Ctrl-C and 143 for SIGTERM (as for every other command),
+    2 for a lost worker or scheduler.
+    """
+
+    def __init__(self, message: str, exit_status: int = 2):
+        super().__init__(message)
+        self.exit_status = exit_status
 
 
 class _Terminated(KeyboardInterrupt):
@@ -612,18 +620,19 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
         finished[start] = records, reasons
         bar.update(len(reasons))
 
-    def stopped(why):
+    def stopped(why, status=2):
         bar.close()
         n = sum(len(r) for _, r in finished.values())
         return SweepInterrupted(f"sweep {why} after {n} of {spec.cases} cases; the checkpoint {part.name} keeps "
-                                "them: run again with --resume")
+                                "them: run again with --resume", status)
 
     lost = _lost_worker_errors(scheduler or dask_local)
     try:
         with _interrupts_once():
             _execute(tasks, record, workers, scheduler, dask_local, _stop_after)
     except KeyboardInterrupt as exc:
-        raise stopped("interrupted" + (" (SIGTERM)" if isinstance(exc, _Terminated) else "")) from None
+        term = isinstance(exc, _Terminated)
+        raise stopped("interrupted" + (" (SIGTERM)" if term else ""), 143 if term else 130) from None
     except lost as exc:
         raise stopped(f"stopped ({type(exc).__name__}: {_one_line(exc)})") from None
     bar.close()

@@ -522,7 +522,7 @@ def test_ctrl_c_again_and_again_during_shutdown_exits_promptly_keeping_the_check
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     lines = err.decode().strip().splitlines()
-    assert proc.returncode == 2 and len(lines) == 1, err.decode()
+    assert proc.returncode == 130 and len(lines) == 1, err.decode()  # Ctrl-C: 130, as for every command
     assert "interrupted" in lines[0] and "--resume" in lines[0]
     assert _gone(children) == []
     _run_cli(env, "sweep", path, "-o", out, "--workers", "1", "--resume")
@@ -545,7 +545,7 @@ def test_sigterm_stops_the_sweep_like_ctrl_c(tmp_path, long_reference):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 2 and "interrupted (SIGTERM)" in err.decode() and err.decode().count("\n") == 1
+    assert proc.returncode == 143 and "interrupted (SIGTERM)" in err.decode() and err.decode().count("\n") == 1
     assert (part / "header.json").is_file()
 
 
