@@ -127,7 +127,7 @@ class RunRecord:
         The validated study (its text is stored verbatim).
     basis : modal.basis.ModalBasis
         The exact modes.
-    flutter : pipelines.run.FlutterStudy or None
+    flutter : aero.analysis.Analysis or None
         Aerodynamic stages, when the study has ``[aerodynamics]``.
     sensitivities : aero.sensitivity.Sensitivities or None
         Flutter sensitivities, when asked for.

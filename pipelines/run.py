@@ -1,4 +1,5 @@
-"""The stages of a study, in order: structure -> modes -> generalised aerodynamics -> divergence -> flutter.
+"""A study's stages, in order (structure -> modes -> generalised aerodynamics -> divergence -> flutter), through
+the one analysis chain, :func:`aero.analysis.analyse`.
 
 Each stage takes the previous stage's typed object; nothing here does I/O.
 """
@@ -6,42 +7,12 @@ Each stage takes the previous stage's typed object; nothing here does I/O.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
 
 from .errors import StudyError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["FlutterStudy", "section_of", "flutter_study", "chain_options", "run_study"]
-
-
-@dataclass(frozen=True)
-class FlutterStudy:
-    """What a flutter study computed.
-
-    Attributes
-    ----------
-    basis : modal.basis.ModalBasis
-        The exact modes.
-    model : aero.flutter.FlutterModel
-        Generalised matrices.
-    divergence : aero.divergence.Divergence
-        Static divergence.
-    result : aero.flutter.FlutterResult
-        The flutter point by the requested method.
-    sweep : aero.flutter.FlutterResult or None
-        The sweep behind the V-g/V-f diagram: the p-k sweep that seeded the direct method (or the k-method
-        result itself); None for the p-k method, whose result carries its curves.
-    sensitivities : aero.sensitivity.Sensitivities or None
-        When asked for and there is a flutter point.
-    """
-
-    basis: object
-    model: object
-    divergence: object
-    result: object
-    sweep: object = None
-    sensitivities: object = None
+__all__ = ["section_of", "flutter_study", "chain_options", "run_study"]
 
 
 def section_of(study):
@@ -67,21 +38,18 @@ def section_of(study):
 
 
 def flutter_study(study, method: str | None = None, sweep: bool = True, basis=None,
-                  sensitivities: bool = False) -> FlutterStudy:
-    """Run the flutter stages of ``study`` through the one analysis chain, :func:`aero.analysis.analyse`.
+                  sensitivities: bool = False):
+    """Run the flutter stages of ``study`` through the one analysis chain: the :class:`aero.analysis.Analysis`
+    of :func:`aero.analysis.analyse` (modes, model, divergence, result, sweep, sensitivities, times).
 
     The method comes from the argument, else ``[flutter] method``, else :data:`aero.analysis.DEFAULT_METHOD`;
-    ``basis`` (the exact modes) is computed from the study unless given.
+    ``basis`` (the exact modes) is computed from the study unless given; ``sweep`` asks for the sweep behind
+    the V-g diagram.
     """
-    return _analysis(study, method, sweep, basis, sensitivities)[0]
-
-
-def _analysis(study, method, sweep, basis, sensitivities):
     from aero.analysis import analyse
 
-    a = analyse(study.beam, section_of(study), **chain_options(study, method), curves=sweep, basis=basis,
-                sensitivities=sensitivities)
-    return FlutterStudy(a.basis, a.model, a.divergence, a.result, a.sweep, a.sensitivities), a
+    return analyse(study.beam, section_of(study), **chain_options(study, method), curves=sweep, basis=basis,
+                   sensitivities=sensitivities)
 
 
 def chain_options(study, method: str | None = None) -> dict:
@@ -112,7 +80,7 @@ def run_study(study, method: str | None = None, sensitivities: bool | None = Non
     log.info("modes: %d certified in %.3f s", basis.n, times["modes"])
     fs = None
     if study.tables.get("aerodynamics"):
-        fs, a = _analysis(study, method, True, basis, want)
-        times.update(a.times)
+        fs = flutter_study(study, method, True, basis, want)
+        times.update(fs.times)
         log.info("flutter: %s", fs.result.message)
     return RunRecord(study, basis, fs, None if fs is None else fs.sensitivities, options=f"method={method}"), times

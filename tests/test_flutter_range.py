@@ -224,3 +224,16 @@ def test_the_result_file_keeps_status_range_and_critical(tmp_path, capsys):
     shown = capsys.readouterr().out
     assert "unstable already at speed_min = 150 m/s" in shown
     assert "searched 150 .. 300 m/s: unstable below speed_min; critical: flutter" in shown
+
+
+@pytest.mark.parametrize("speed", [0.4, 50.0, 137.0, 300.0])
+def test_batched_pk_roots_are_pk_point_for_every_mode(nominal, speed):
+    # the stability check's batched fixed point against the scalar p-k iteration it replaces (same equation,
+    # same root choice by MAC with e_j): agreement to the iterations' tolerance
+    from aero.flutter.pk import pk_roots, pk_point
+
+    model = nominal.model
+    eye = np.eye(model.n, dtype=complex)
+    p = pk_roots(model, speed)
+    q = [pk_point(model, speed, w * model.semi_chord / speed, eye[:, j])[0] for j, w in enumerate(model.omega_n)]
+    np.testing.assert_allclose(p, q, rtol=1e-11)

@@ -16,7 +16,7 @@ from ..errors import FlutterError, FlutterInputError
 from ..solvers import METHODS
 from .kmethod import k_sweep
 from .model import FlutterModel
-from .pk import pk_damping, pk_point, pk_sweep
+from .pk import pk_damping, pk_point, pk_roots, pk_sweep
 from .result import CRITICAL, STATUSES, Crossing, Curves, FlutterResult, check_speed_range
 
 __all__ = ["flutter", "speed_range", "unstable_branches", "FlutterModel", "FlutterResult", "Curves", "Crossing",
@@ -51,27 +51,25 @@ def unstable_branches(model: FlutterModel, speed: float,
     """The roots with positive damping at ``speed`` [m/s], as ``(mode, g)`` pairs.
 
     Each mode's oscillating root is followed from its natural frequency (``k = omega_j b / V``, eigenvector
-    ``e_j``) by :func:`pk_point`; ``mode`` is the index of the mode a root was reached from (a root reached from
+    ``e_j``) by :func:`~aero.flutter.pk.pk_roots` (:func:`pk_point` for all modes at once); ``mode`` is the index of the mode a root was reached from (a root reached from
     two modes counts once) and ``g`` its damping [-]. A static instability is a real root at ``k = 0`` that no
     oscillating mode reaches: ``speed`` at or past the (lowest) divergence speed, computed from the model by
     :func:`aero.divergence.divergence_speed` unless given; it is reported as ``(mode with the largest share of
     the divergence mode, inf)``.
     """
     out, roots = [], []
-    eye = np.eye(model.n, dtype=complex)
-    for j in range(model.n):
-        p, _, _, _ = pk_point(model, speed, model.omega_n[j] * model.semi_chord / speed, eye[:, j])
+    for j, p in enumerate(pk_roots(model, speed)):
         g = pk_damping(p)
         if g > 0 and not any(abs(p - q) <= 1e-8 * max(abs(p), 1.0) for q in roots):
             roots.append(p)
             out.append((j, float(g)))
-    from ..divergence import divergence_speed as static_divergence
+    if divergence_speed is None or speed >= divergence_speed:
+        from ..divergence import divergence_speed as static_divergence
 
-    div = static_divergence(model.aero, np.diag(model.omega_n**2))
-    vd = divergence_speed if divergence_speed is not None else (div.speed if div.diverges else None)
-    if vd is not None and speed >= vd:
-        mode = int(np.argmax(np.abs(div.mode))) if div.diverges else 0
-        out.append((mode, math.inf))
+        div = static_divergence(model.aero, np.diag(model.omega_n**2))
+        vd = divergence_speed if divergence_speed is not None else (div.speed if div.diverges else None)
+        if vd is not None and speed >= vd:
+            out.append((int(np.argmax(np.abs(div.mode))) if div.diverges else 0, math.inf))
     return tuple(out)
 
 

@@ -20,7 +20,7 @@ from ..errors import FlutterError, FlutterInputError
 from .result import Crossing, Curves, FlutterResult, make_result
 from .tracking import LOW_MAC, mac
 
-__all__ = ["pk_sweep", "pk_point", "pk_damping"]
+__all__ = ["pk_sweep", "pk_point", "pk_roots", "pk_damping"]
 
 
 def pk_point(model, speed: float, k0: float, vector, tol: float = 1e-13, max_iter: int = 60):
@@ -64,6 +64,43 @@ def pk_point(model, speed: float, k0: float, vector, tol: float = 1e-13, max_ite
                 return p, vec, k1, m
             k = (1.0 - relax) * k + relax * k1
     raise FlutterError(f"p-k iteration did not converge at V = {speed!r} m/s (k = {k!r})")
+
+
+def pk_roots(model, speed: float, tol: float = 1e-13, max_iter: int = 60):
+    """:func:`pk_point` for every mode at once, each from its natural frequency and unit vector.
+
+    Mode ``j`` starts from ``k = omega_j b / V`` and follows the root with the largest MAC against ``e_j``, the
+    same fixed point as :func:`pk_point`, but all n modes share each step's batched ``Q(k)`` and eigenproblems
+    (one numpy call for n matrices): the stability check at the lowest speed of every flutter search costs a
+    few batched steps instead of ~5 n scalar ones. Modes whose plain fixed point has not converged after
+    ``max_iter`` steps are finished by :func:`pk_point` (secant, then under-relaxation). Returns ``p`` [1/s],
+    one root per mode.
+    """
+    b, n = model.semi_chord, model.n
+    k = model.omega_n * b / speed
+    scale = (speed / b) ** 2
+    stiff = np.diag(model.omega_n**2)
+    p = np.empty(n, dtype=complex)
+    todo = np.arange(n)
+    for _ in range(max_iter):
+        D = scale * model.aero.Q(k[todo]) - stiff  # (m, n, n): mode todo[i] at its own k
+        mu, vec = np.linalg.eig(D)
+        roots = np.sqrt(mu.astype(complex))
+        roots = np.where(roots.imag < 0, -roots, roots)
+        # MAC of every eigenvector with e_j: |v_j|^2 / |v|^2
+        share = np.abs(vec[np.arange(todo.size), todo, :]) ** 2 / np.sum(np.abs(vec) ** 2, axis=1)
+        pick = roots[np.arange(todo.size), np.argmax(share, axis=1)]
+        k_new = np.maximum(pick.imag * b / speed, 0.0)
+        done = (np.abs(k_new - k[todo]) <= tol * np.maximum(k_new, 1e-300)) | ((k_new == 0) & (k[todo] == 0))
+        p[todo[done]] = pick[done]
+        k[todo] = k_new
+        todo = todo[~done]
+        if not todo.size:
+            return p
+    eye = np.eye(n, dtype=complex)
+    for j in todo:
+        p[j] = pk_point(model, speed, model.omega_n[j] * b / speed, eye[:, j])[0]
+    return p
 
 
 def pk_damping(p) -> float:
