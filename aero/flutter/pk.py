@@ -70,30 +70,40 @@ def pk_roots(model, speed: float, tol: float = 1e-13, max_iter: int = 60):
     """:func:`pk_point` for every mode at once, each from its natural frequency and unit vector.
 
     Mode ``j`` starts from ``k = omega_j b / V`` and follows the root with the largest MAC against ``e_j``, the
-    same fixed point as :func:`pk_point`, but all n modes share each step's batched ``Q(k)`` and eigenproblems
+    same secant-accelerated fixed point as :func:`pk_point`, but all n modes share each step's batched ``Q(k)``
+    and eigenproblems
     (one numpy call for n matrices): the stability check at the lowest speed of every flutter search costs a
-    few batched steps instead of ~5 n scalar ones. Modes whose plain fixed point has not converged after
+    few batched steps instead of ~5 n scalar ones. Modes whose iteration has not converged after
     ``max_iter`` steps are finished by :func:`pk_point` (secant, then under-relaxation). Returns ``p`` [1/s],
     one root per mode.
     """
     b, n = model.semi_chord, model.n
     k = model.omega_n * b / speed
+    k_prev, r_prev = np.full(n, np.nan), np.full(n, np.nan)  # the previous step of each mode, for the secant
     scale = (speed / b) ** 2
     stiff = np.diag(model.omega_n**2)
     p = np.empty(n, dtype=complex)
     todo = np.arange(n)
     for _ in range(max_iter):
-        D = scale * model.aero.Q(k[todo]) - stiff  # (m, n, n): mode todo[i] at its own k
+        kt = k[todo]
+        D = scale * model.aero.Q(kt) - stiff  # (m, n, n): mode todo[i] at its own k
         mu, vec = np.linalg.eig(D)
         roots = np.sqrt(mu.astype(complex))
         roots = np.where(roots.imag < 0, -roots, roots)
         # MAC of every eigenvector with e_j: |v_j|^2 / |v|^2
         share = np.abs(vec[np.arange(todo.size), todo, :]) ** 2 / np.sum(np.abs(vec) ** 2, axis=1)
         pick = roots[np.arange(todo.size), np.argmax(share, axis=1)]
-        k_new = np.maximum(pick.imag * b / speed, 0.0)
-        done = (np.abs(k_new - k[todo]) <= tol * np.maximum(k_new, 1e-300)) | ((k_new == 0) & (k[todo] == 0))
+        k1 = np.maximum(pick.imag * b / speed, 0.0)
+        r = k1 - kt
+        done = (np.abs(r) <= tol * np.maximum(k1, 1e-300)) | ((k1 == 0) & (kt == 0))
         p[todo[done]] = pick[done]
-        k[todo] = k_new
+        # secant on the residual k_new(k) - k where it is safe (as pk_point), else the fixed-point step
+        kp, rp = k_prev[todo], r_prev[todo]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sec = kt - r * (kt - kp) / (r - rp)
+        ok = np.isfinite(sec) & (r != rp) & (sec >= 0.0) & (np.abs(sec - kt) <= 2.0 * np.abs(r) + 1e-300)
+        k_prev[todo], r_prev[todo] = kt, r
+        k[todo] = np.where(ok, sec, k1)
         todo = todo[~done]
         if not todo.size:
             return p
