@@ -74,7 +74,7 @@ def test_a_range_whose_lower_end_is_unstable_says_so(tmp_path, capsys, nominal, 
     assert out["status"] == "unstable below speed_min"
     assert out["speed_range"] == [150.0, 300.0]
     assert out["flutter_speed"] is None
-    assert out["critical"] == "flutter"  # the divergence speed (about 252 m/s) lies above speed_min
+    assert out["critical"] is None  # the first instability lies below the range: its kind is not known
     assert main(["flutter", path, "--method", method]) == 0
     text = capsys.readouterr().out
     assert "unstable already at speed_min = 150 m/s" in text and "no flutter" not in text
@@ -135,7 +135,15 @@ def test_unstable_below_speed_min_because_of_divergence(goland):
                 speed_max=200.0, curves=False)
     # past the divergence speed (about 121 m/s) a real p-k root is positive
     assert a.result.status == "unstable below speed_min"
-    assert a.critical == "divergence"
+    assert a.critical is None
+    assert "a static root: past the divergence speed" in a.result.message
+
+
+def test_critical_is_unknown_when_both_instabilities_lie_below_the_range(goland):
+    # reviewer's case: Goland from 260 m/s, above its flutter (137) and divergence (252) speeds; flutter comes
+    # first, but nothing below 260 m/s was searched, so the result must not claim an order
+    a = analyse(*goland, speed_min=260.0, speed_max=300.0, curves=False)
+    assert a.result.status == "unstable below speed_min" and a.critical is None
 
 
 # ---------------------------------------------------------------------------------------- the defaults
@@ -219,11 +227,11 @@ def test_the_result_file_keeps_status_range_and_critical(tmp_path, capsys):
     capsys.readouterr()
     r = load(out).flutter
     assert r.status == "unstable below speed_min" and not r.flutters and r.speed is None
-    assert r.speed_range == (150.0, 300.0) and r.critical == "flutter"
+    assert r.speed_range == (150.0, 300.0) and r.critical is None
     assert main(["show", str(out)]) == 0
     shown = capsys.readouterr().out
     assert "unstable already at speed_min = 150 m/s" in shown
-    assert "searched 150 .. 300 m/s: unstable below speed_min; critical: flutter" in shown
+    assert "searched 150 .. 300 m/s: unstable below speed_min" in shown and "critical" not in shown
 
 
 @pytest.mark.parametrize("speed", [0.4, 50.0, 137.0, 300.0])
@@ -237,3 +245,12 @@ def test_batched_pk_roots_are_pk_point_for_every_mode(nominal, speed):
     p = pk_roots(model, speed)
     q = [pk_point(model, speed, w * model.semi_chord / speed, eye[:, j])[0] for j, w in enumerate(model.omega_n)]
     np.testing.assert_allclose(p, q, rtol=1e-11)
+
+
+def test_a_pk_failure_shows_plain_numbers(nominal):
+    from aero.errors import FlutterError
+    from aero.flutter.pk import pk_point
+
+    with pytest.raises(FlutterError) as info:  # no iterations allowed: it cannot converge
+        pk_point(nominal.model, np.float64(55.0), np.float64(0.8), np.eye(nominal.model.n)[:, 0], max_iter=0)
+    assert "V = 55.0 m/s (k = 0.8)" in str(info.value) and "np." not in str(info.value)

@@ -63,7 +63,7 @@ def pk_point(model, speed: float, k0: float, vector, tol: float = 1e-13, max_ite
             if abs(k1 - k) <= tol * max(k1, 1e-300) or (k1 == 0.0 and k == 0.0):
                 return p, vec, k1, m
             k = (1.0 - relax) * k + relax * k1
-    raise FlutterError(f"p-k iteration did not converge at V = {speed!r} m/s (k = {k!r})")
+    raise FlutterError(f"p-k iteration did not converge at V = {float(speed)!r} m/s (k = {float(k)!r})")
 
 
 def pk_roots(model, speed: float, tol: float = 1e-13, max_iter: int = 60):

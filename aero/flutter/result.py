@@ -157,15 +157,16 @@ class FlutterResult:
 
     @property
     def critical(self) -> str | None:
-        """The first instability with increasing speed: ``"flutter"``, ``"divergence"``, or None when the
-        range searched holds neither.
+        """The first instability with increasing speed: ``"flutter"``, ``"divergence"``, or None when it is not
+        known from the range searched.
 
         Divergence counts only where its speed lies in the range searched (``divergence_speed`` is None above
-        ``speed_max``); below ``speed_min`` an instability is divergence when the divergence speed lies there.
+        ``speed_max``). With ``"unstable below speed_min"`` the first instability lies below the range, where
+        nothing was searched, so which one comes first is unknown (None): lower ``speed_min`` to find out.
         """
         vd = self.divergence_speed
         if self.status == STATUSES[2]:
-            return "divergence" if vd is not None and vd <= self.speed_min else "flutter"
+            return None
         if self.speed is not None:
             return "divergence" if vd is not None and vd < self.speed else "flutter"
         return "divergence" if vd is not None else None
