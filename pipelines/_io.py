@@ -5,10 +5,15 @@ machine's host name with every character other than letters, digits and ``-`` re
 writing process). A process killed outright (SIGKILL, power loss) cannot delete its temporary file; the next
 :func:`atomic_path` for the same target removes such a file when its host is this host and its process no longer
 exists. Files of live processes, of other hosts, of other targets, and names of any other form are never touched.
+
+A write that fails (disk full, quota, file too large, I/O error, read-only or permission denied, also when HDF5
+reports it) becomes one :class:`WriteFailed` (an :class:`~pipelines.errors.OutputError`) naming the target; the
+temporary is removed and the target is left as it was (:func:`write_failure`).
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 import socket
@@ -19,7 +24,8 @@ from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["atomic_path", "check_target", "check_directory", "stale_temporaries", "temporary_prefix"]
+__all__ = ["atomic_path", "check_target", "check_directory", "stale_temporaries", "temporary_prefix", "WriteFailed",
+           "write_failure"]
 
 _WRITABLE = os.W_OK | os.X_OK  # a directory one can create and rename files in
 
@@ -91,6 +97,72 @@ def _same_file(a: Path, b: Path) -> bool:
         return os.path.samefile(a, b)
     except OSError:
         return a.resolve() == b.resolve()
+
+
+#: errno values that mean "this file could not be written" (not a bug, not a bad input): the user's to fix
+WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS, errno.EACCES,
+                          errno.EPERM})
+# how HDF5 (through h5py) reports a failed write: "file write failed: ... errno = 28, error message = '...'"
+_H5_ERRNO = re.compile(r"\berrno = ([0-9]+)")
+
+
+class WriteFailed(OutputError):
+    """A file could not be written (disk full, quota, read-only, ...); one line naming the file.
+
+    Attributes
+    ----------
+    path : Path
+        The file named in the message [path].
+    errno : int or None
+        The operating system's error number.
+    """
+
+    def __init__(self, path, code, hint: str | None = None):
+        self.path, self.errno = Path(path), code
+        reason = os.strerror(code) if code else "the write failed"
+        name = errno.errorcode.get(code, "") if code else ""
+        if hint is None:
+            hint = ("the file is left as it was; "
+                    + ("free some space or " if code in (errno.ENOSPC, errno.EDQUOT) else "")
+                    + "choose another output directory")
+        super().__init__(f"cannot write {str(path)!r}: {reason}" + (f" ({name}; {hint})" if name else f" ({hint})"))
+
+
+def _names(exc: OSError, tmp: Path) -> bool:
+    """Whether ``exc`` is about ``tmp`` (its file name, or none: a write on an open file has no name)."""
+    names = [n for n in (exc.filename, exc.filename2) if n is not None]
+    return not names or any(Path(os.fsdecode(n)) == tmp for n in names if isinstance(n, (str, bytes, os.PathLike)))
+
+
+def write_failure(exc: BaseException, tmp, target, hint: str | None = None) -> WriteFailed | None:
+    """The :class:`WriteFailed` for ``target`` if ``exc`` is a failed write of ``tmp``, else None.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What the writing raised.
+    tmp : path-like
+        The file being written (the temporary) [path].
+    target : path-like
+        The file to name in the message [path].
+    hint : str, optional
+        What to do, for the message (default: the target is left as it was; free some space or write elsewhere).
+
+    A failed write is: an :class:`OSError` with an errno of :data:`WRITE_ERRNOS` that names ``tmp`` or no file
+    (a read error of an input names the input and stays as it is); an HDF5 "file write failed" (OSError or
+    RuntimeError from h5py) whose message names ``tmp``; a :class:`WriteFailed` of ``tmp`` itself (a nested
+    atomic write). Anything else (a bug, an interrupt, a bad input) is not.
+    """
+    tmp = Path(tmp)
+    if isinstance(exc, WriteFailed):
+        return WriteFailed(target, exc.errno, hint) if exc.path == tmp else None
+    if isinstance(exc, OSError) and exc.errno in WRITE_ERRNOS and _names(exc, tmp):
+        return WriteFailed(target, exc.errno, hint)
+    text = str(exc)
+    if isinstance(exc, (OSError, RuntimeError)) and "file write failed" in text and str(tmp) in text:
+        m = _H5_ERRNO.search(text)
+        return WriteFailed(target, int(m[1]) if m and int(m[1]) > 0 else None, hint)
+    return None
 
 
 def check_target(target, force: bool, inputs=()) -> None:
@@ -165,7 +237,7 @@ def check_directory(path, purpose: str = "figures") -> None:
 
 
 @contextmanager
-def atomic_path(target, force: bool = True, inputs=()):
+def atomic_path(target, force: bool = True, inputs=(), hint: str | None = None):
     """Yield a temporary path beside ``target``; on success rename it onto ``target``, on failure delete it.
 
     Parameters
@@ -176,23 +248,47 @@ def atomic_path(target, force: bool = True, inputs=()):
         With ``False`` an existing ``target`` is an :class:`OutputError` (nothing is overwritten).
     inputs : iterable of path-like, optional
         Files the target may not be (:func:`check_target`) [path].
+    hint : str, optional
+        What the user should do when the write fails, for the message of :class:`WriteFailed`.
 
     The temporary file is ``.NAME.<host>.<pid>.<random>.part``; stale ones of dead processes of this host for
-    the same target are removed first (module docstring).
+    the same target are removed first (module docstring). The complete temporary is fsynced before the rename
+    (a crash right after cannot leave an empty target). A failed write of the temporary (disk full, ... see
+    :func:`write_failure`) raises :class:`WriteFailed` naming ``target``; every other exception of the body
+    (an interrupt, a bug, a read error of an input) propagates as itself. The temporary is removed either way.
     """
     target = Path(target)
     parent = target.parent if str(target.parent) else Path(".")
     check_target(target, force, inputs)
     _remove_stale(target)
-    fd, tmp = tempfile.mkstemp(prefix=temporary_prefix(target), suffix=".part", dir=parent)
+    try:
+        fd, name = tempfile.mkstemp(prefix=temporary_prefix(target), suffix=".part", dir=parent)
+    except OSError as exc:  # e.g. no inode left, a read-only file system
+        if exc.errno in WRITE_ERRNOS:
+            raise WriteFailed(target, exc.errno, hint) from None
+        raise
+    tmp = Path(name)
     try:
         os.close(fd)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result gets the user's usual permissions
-        yield Path(tmp)
+        yield tmp
+        _fsync(tmp)
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:  # gone already, or the file system refuses even that: the original error matters
             pass
+        failed = write_failure(exc, tmp, target, hint)
+        if failed is not None:
+            raise failed from None
         raise
+
+
+def _fsync(path: Path) -> None:
+    """Flush ``path``'s data to the device (a full disk or quota can show only here, e.g. on NFS)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

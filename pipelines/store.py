@@ -20,11 +20,17 @@ Determinism: no timestamps (HDF5 object time tracking is off for every group and
 order, plain types only (float64, int64, bool, fixed-length UTF-8 strings, complex as the h5py compound
 ``{r, i}``); no pickles or object arrays. The file is written to a temporary name beside the target and
 renamed when complete (:func:`pipelines._io.atomic_path`).
+
+HDF5 builds the file in memory (:func:`hdf5_image`, the core driver without a backing store); only the complete
+image is written to disk, by plain Python I/O. So a full disk is one ``OSError`` of that write (which
+:func:`~pipelines._io.atomic_path` reports in one line), never an HDF5 object whose writes failed: such objects
+print tracebacks when they are released and can crash the interpreter at exit.
 """
 
 from __future__ import annotations
 
 import hashlib
+from contextlib import contextmanager
 from pathlib import Path
 
 import h5py
@@ -32,7 +38,7 @@ import numpy as np
 
 from ._io import atomic_path
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "write_results", "file_sha256", "new_group"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "write_results", "file_sha256", "new_group", "hdf5_image"]
 
 FORMAT = "aeromodal-results"
 FORMAT_VERSION = 1
@@ -45,6 +51,31 @@ def file_sha256(path) -> str:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+@contextmanager
+def hdf5_image(path):
+    """Yield a new, empty HDF5 file (``h5py.File``) held in memory; when the block ends, write it to ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write [path], normally an :func:`~pipelines._io.atomic_path` temporary.
+
+    The bytes are those the same calls would write to a file on disk (libver v108, no creation order tracking).
+    HDF5 itself never touches the disk, so a failed write (disk full, ...) is an ``OSError`` of a plain Python
+    write; an exception in the block writes nothing.
+    """
+    f = h5py.File(Path(path).name, "w", driver="core", backing_store=False, libver=("v108", "v108"),
+                  track_order=False)
+    try:
+        yield f
+        f.flush()
+        image = f.id.get_file_image()
+    finally:
+        f.close()
+    with open(path, "wb") as fh:
+        fh.write(image)
 
 
 def new_group(parent, name: str):
@@ -89,7 +120,7 @@ def write_results(path, record, force: bool = False, _fail_after: str | None = N
     leaves no partial file under the final name.
     """
     with atomic_path(path, force=force) as tmp:
-        with h5py.File(tmp, "w", libver=("v108", "v108"), track_order=False) as f:
+        with hdf5_image(tmp) as f:
             _attrs(f, format=FORMAT, format_version=FORMAT_VERSION, aeromodal_version=record.version,
                    study_name=record.study_name)
             for name, writer in record.writers():
