@@ -348,9 +348,15 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
-def _write_file(path, text: str) -> None:
-    """Write ``path`` whole or not at all: a temporary name in the same directory, fsync, rename."""
+def _write_file(path, text: str, shown=None) -> None:
+    """Write ``path`` whole or not at all: a temporary name in the same directory, fsync, rename.
+
+    A failed write (disk full, ...) is one :class:`~pipelines._io.WriteFailed` line naming ``shown`` (default
+    ``path``) [path], with the temporary removed and the finished chunks kept for ``--resume``.
+    """
     import os
+
+    from ._io import write_failure
 
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -359,11 +365,16 @@ def _write_file(path, text: str) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:  # gone already, or the file system refuses even that: the original error matters
             pass
+        failed = write_failure(exc, tmp, path if shown is None else shown,
+                               "the checkpoint keeps every chunk finished before: free some space, then run again "
+                               "with --resume")
+        if failed is not None:
+            raise failed from None
         raise
 
 
@@ -410,7 +421,7 @@ class _Checkpoint:
             shutil.rmtree(tmp)
         tmp.mkdir()
         try:
-            _write_file(tmp / _HEADER, json.dumps(header, sort_keys=True))
+            _write_file(tmp / _HEADER, json.dumps(header, sort_keys=True), shown=path / _HEADER)
             os.rename(tmp, path)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -878,14 +889,14 @@ def _execute_dask(tasks, handle, workers, scheduler, dask_local):
 
 
 def _write_sweep(out, study, spec, records, reasons):
-    import h5py
-
     from ._io import atomic_path
     from .results import input_digest, provenance
-    from .store import new_group, put
+    from .store import hdf5_image, new_group, put
 
-    with atomic_path(out, force=True) as tmp:
-        with h5py.File(tmp, "w", libver=("v108", "v108"), track_order=False) as f:
+    hint = (f"{out.name} is left as it was and the checkpoint {out.name}.part keeps every case: free some space, "
+            "then run again with --resume")
+    with atomic_path(out, force=True, hint=hint) as tmp:
+        with hdf5_image(tmp) as f:  # built in memory: a full disk is one OSError, never a failed HDF5 object
             f.attrs.update(format=FORMAT, format_version=FORMAT_VERSION, kind=spec.kind, cases=spec.cases,
                            seed=-1 if spec.seed is None else spec.seed, parameters=",".join(spec.names),
                            status_codes=_STATUS_CODES)
