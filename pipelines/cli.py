@@ -47,6 +47,7 @@ def _modes(args) -> int:
     for target in (args.plot, args.plot_determinant):
         if target:  # before any work; figures replace an existing file of the same name
             check_target(target, True, inputs=_study_files(study))
+            _check_figure_format(target)
     basis = study.beam.modes(args.n)
     if args.plot or args.plot_determinant:
         from .figures import frequency_equation_figure, mode_shapes_figure, save
@@ -72,6 +73,23 @@ def _modes(args) -> int:
     if args.plot_determinant:
         print(f"frequency equation written to {args.plot_determinant}")
     return 0
+
+
+def _check_figure_format(path) -> None:
+    """Refuse a figure file whose suffix matplotlib cannot write, before any work (the format comes from the
+    suffix; none means png)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    from .errors import OutputError
+
+    name = Path(path).name
+    if "." not in name:
+        return
+    fmt = name.rsplit(".", 1)[-1].lower()
+    known = FigureCanvasBase.get_supported_filetypes()
+    if fmt not in known:
+        raise OutputError(f"cannot write the figure {str(path)!r}: unknown format {fmt!r}; use one of "
+                          f"{', '.join(sorted(known))}")
 
 
 def _study_files(study) -> list:
@@ -108,6 +126,7 @@ def _flutter(args) -> int:
         from ._io import check_target
 
         check_target(args.plot, True, inputs=_study_files(study))
+        _check_figure_format(args.plot)
     want = bool(args.sensitivities or study.get("flutter", "sensitivities", False))
     fs = flutter_study(study, method=args.method, sensitivities=want)
     r, sens = fs.result, fs.sensitivities
@@ -147,6 +166,8 @@ def _flutter(args) -> int:
     print(f"divergence speed  {vdiv:.6f} m/s" if vdiv else "divergence speed  none")
     if r.critical:
         print(f"critical          {r.critical} (the first instability in the range searched)")
+    elif r.status == "unstable below speed_min":
+        print("critical          unknown: the first instability lies below the range searched")
     if sens is not None:
         from aero.sensitivity import UNITS
 
@@ -188,34 +209,61 @@ def _run(args) -> int:
         check_directory(cache_dir, "the cache")
         cache_dir.mkdir(parents=True, exist_ok=True)
         cached = cache_dir / f"{input_digest(study, options=f'method={args.method}')}.h5"
-    if cached is not None and cached.is_file() and is_results_file(cached):
-        with atomic_path(out, force=args.force) as tmp:
+    # The result is written to a temporary beside OUT and the figures into a staging folder; only when both are
+    # complete do the figures move into place and the result is renamed onto OUT. An interrupt or an error before
+    # that leaves OUT and the figures as they were.
+    with atomic_path(out, force=args.force, inputs=inputs) as tmp:
+        if cached is not None and cached.is_file() and is_results_file(cached):
             shutil.copyfile(cached, tmp)
-        print(f"reused the cached result {cached} (same study digest and aeromodal version)")
-        times = {}
-    else:
-        record, times = run_study(study, method=args.method)
-        t0 = time.perf_counter()
-        write_results(out, record, force=args.force)
-        times["write"] = time.perf_counter() - t0
-        if cached is not None:
-            with atomic_path(cached, force=True) as tmp:
-                shutil.copyfile(out, tmp)
-    results = load(out)
-    if figures_dir:
-        from .figures import figures_from_results
-
-        t0 = time.perf_counter()
-        formats = tuple(study.get("output", "formats", ["png"]))
-        paths = figures_from_results(results, figures_dir, formats=formats)
-        times["figures"] = time.perf_counter() - t0
-        log.info("%d figures written to %s", len(paths), figures_dir)
+            print(f"reused the cached result {cached} (same study, includes, options and code digest)")
+            times = {}
+        else:
+            record, times = run_study(study, method=args.method)
+            t0 = time.perf_counter()
+            write_results(tmp, record, force=True)
+            times["write"] = time.perf_counter() - t0
+            if cached is not None:
+                with atomic_path(cached, force=True) as ctmp:
+                    shutil.copyfile(tmp, ctmp)
+        results = load(tmp)
+        if figures_dir:
+            t0 = time.perf_counter()
+            formats = tuple(study.get("output", "formats", ["png"]))
+            paths = _staged_figures(results, figures_dir, formats)
+            times["figures"] = time.perf_counter() - t0
+            log.info("%d figures written to %s", len(paths), figures_dir)
     print(summary(results, times))
     print(f"results: {out}  sha256 {file_sha256(out)}")
     if figures_dir:
         print(f"figures: {figures_dir}")
     log.info("total %.3f s", time.perf_counter() - t_start)
     return 0
+
+
+def _staged_figures(results, directory, formats) -> list:
+    """Every figure of ``results``, drawn into a staging folder beside ``directory`` and then moved into it (each
+    file by an atomic rename), so an interrupted drawing leaves ``directory`` as it was; returns the paths."""
+    import os
+    import shutil
+    import tempfile
+
+    from ._io import temporary_prefix
+    from .figures import figures_from_results
+
+    target = Path(directory)
+    parent = target.parent if str(target.parent) else Path(".")
+    parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=temporary_prefix(target), suffix=".part", dir=parent))
+    try:
+        drawn = figures_from_results(results, staging, formats=formats)
+        target.mkdir(parents=True, exist_ok=True)
+        out = []
+        for p in drawn:
+            os.replace(p, target / Path(p).name)
+            out.append(target / Path(p).name)
+        return out
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def summary(results, times=None) -> str:
@@ -435,9 +483,10 @@ def _parser() -> argparse.ArgumentParser:
     w = sub.add_parser("sweep", parents=[common], help="parametric or Monte Carlo flutter study ([sweep] table)")
     w.add_argument("study", help="study file (TOML) with a [sweep] table")
     w.add_argument("-o", "--output", required=True, metavar="SWEEP.h5", help="result file")
-    w.add_argument("--workers", type=int, help="processes or Dask workers (default: all cores)")
+    w.add_argument("--workers", type=int,
+                   help="processes or Dask workers (default: all cores; local at most 4 x the cores)")
     ex = w.add_mutually_exclusive_group()
-    ex.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port")
+    ex.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, [tcp://]host:port")
     ex.add_argument("--dask-local", action="store_true", help="start a Dask LocalCluster")
     w.add_argument("--resume", action="store_true", help="continue an interrupted sweep from its checkpoint")
     w.add_argument("--force", action="store_true", help="overwrite an existing result")
@@ -445,8 +494,9 @@ def _parser() -> argparse.ArgumentParser:
     w.set_defaults(func=_sweep)
     b = sub.add_parser("bench", parents=[common], help="benchmarks of competing methods, side by side, as ratios")
     b.add_argument("which", choices=["frequency-equation", "flutter", "sweep", "modes"])
-    b.add_argument("--cases", type=int, help="number of cases (sweep; default 1000)")
-    b.add_argument("--sizes", type=int, nargs="+", help="numbers of frequencies (frequency-equation, modes)")
+    b.add_argument("--cases", type=int, help="number of cases (sweep; default 1000, at most 1000000)")
+    b.add_argument("--sizes", type=int, nargs="+",
+                   help="numbers of frequencies (frequency-equation, at most 10000000 each) or of modes (modes)")
     b.set_defaults(func=_bench)
     c = sub.add_parser("studies", parents=[common], help="list the bundled studies and data sets, or copy one out")
     c.add_argument("name", nargs="?", help="a bundled study or data set (without NAME: list them)")
@@ -493,12 +543,32 @@ def _check_limits(args) -> str | None:
         if not 1 <= args.n <= top:
             return (f"-n must be >= 1 and <= {top}, got {args.n} (modal.MAX_MODES = {top}: larger requests "
                     f"would take minutes, and no analysis here uses more modes)")
+    if args.command == "sweep":
+        import os
+
+        from .sweep import WORKERS_PER_CORE, max_workers, scheduler_problem
+
+        if args.scheduler is not None and scheduler_problem(args.scheduler):
+            return scheduler_problem(args.scheduler)
+        if args.workers is not None and not args.scheduler and args.workers > max_workers():
+            return (f"--workers {args.workers}: at most {max_workers()} local workers ({WORKERS_PER_CORE} x "
+                    f"{os.cpu_count() or 1} cores; each takes about 240 MB)")
     if args.command == "bench":
+        from .sweep import MAX_CASES
+
+        #: the most frequencies one size of ``bench frequency-equation`` may have: 10^7 frequencies take about
+        #: 2 GB of temporaries and tens of seconds per method
+        max_frequencies = 10_000_000
         if args.cases is not None and args.cases < 1:
             return f"--cases must be a whole number >= 1, got {args.cases}"
+        if args.cases is not None and args.cases > MAX_CASES:
+            return f"--cases {args.cases}: at most pipelines.sweep.MAX_CASES = {MAX_CASES} cases"
         for size in args.sizes or ():
             if size < 1:
                 return f"--sizes must be whole numbers >= 1 (numbers of frequencies), got {size}"
+            if args.which == "frequency-equation" and size > max_frequencies:
+                return (f"--sizes {size}: at most {max_frequencies} frequencies per size (frequency-equation; "
+                        "larger sizes only measure the memory)")
     return None
 
 

@@ -43,6 +43,28 @@ class Key:
     choices: tuple = ()
     description: str = ""
     maximum: object = None  # None, or a function () -> (largest allowed value, where that limit is defined)
+    #: plausibility limits ``(lo, hi)`` of a float, inclusive, in ``unit``, and why: far beyond them the solvers
+    #: overflow or underflow double precision; inside them they give a result or a one-line domain error
+    limits: tuple | None = None
+    limits_why: str = ""
+
+
+#: plausibility limits (SI units), chosen generously around real wings, from paper-strip wind-tunnel models to
+#: transport-aircraft wings, so that no real input is refused; far outside them the solvers overflow or
+#: underflow double precision (exit 70 "internal error" with RuntimeWarnings before these limits existed)
+_RIGIDITY = ((1e-3, 1e12), "from a 1 mm paper strip to a transport-aircraft wing root")
+_MASS = ((1e-4, 1e5), "from a paper strip to a transport-aircraft wing")
+_INERTIA = ((1e-8, 1e6), "from a paper strip to a transport-aircraft wing")
+_LENGTH = ((1e-3, 1e4), "from a 1 mm model to 10 km")
+_OFFSET = ((-1e3, 1e3), "a centre of mass within 1 km of the elastic axis")
+_DENSITY = ((1e-6, 1e3), "from air above 80 km to water")
+_SPEED = ((1e-3, 1e5), "from 1 mm/s to 100 km/s, beyond orbital speed")
+
+
+def _altitude_limits():
+    from aero.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
+
+    return (MIN_ALTITUDE, MAX_ALTITUDE), "the range of the ISA model, aero.atmosphere"
 
 
 def _flutter_modes_maximum():
@@ -57,27 +79,37 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "description": Key("str", description="what the study is for, provenance of its data"),
     },
     "structure": {
-        "EI": Key("float", "N m^2", True, "positive", description="bending rigidity"),
-        "GJ": Key("float", "N m^2", True, "positive", description="torsional rigidity"),
-        "m": Key("float", "kg/m", True, "positive", description="mass per unit length"),
+        "EI": Key("float", "N m^2", True, "positive", description="bending rigidity", limits=_RIGIDITY[0],
+                  limits_why=_RIGIDITY[1]),
+        "GJ": Key("float", "N m^2", True, "positive", description="torsional rigidity", limits=_RIGIDITY[0],
+                  limits_why=_RIGIDITY[1]),
+        "m": Key("float", "kg/m", True, "positive", description="mass per unit length", limits=_MASS[0],
+                 limits_why=_MASS[1]),
         "I_alpha": Key("float", "kg m", True, "positive", description="polar mass moment of inertia per unit "
-                       "length about the elastic axis"),
-        "x_alpha": Key("float", "m", True, None, description="mass axis aft of the elastic axis"),
-        "L": Key("float", "m", True, "positive", description="span (cantilever length)"),
+                       "length about the elastic axis", limits=_INERTIA[0], limits_why=_INERTIA[1]),
+        "x_alpha": Key("float", "m", True, None, description="mass axis aft of the elastic axis", limits=_OFFSET[0],
+                       limits_why=_OFFSET[1]),
+        "L": Key("float", "m", True, "positive", description="span (cantilever length)", limits=_LENGTH[0],
+                 limits_why=_LENGTH[1]),
     },
     "aerodynamics": {
-        "semi_chord": Key("float", "m", False, "positive", description="semichord b"),
+        "semi_chord": Key("float", "m", False, "positive", description="semichord b", limits=_LENGTH[0],
+                          limits_why=_LENGTH[1]),
         "elastic_axis": Key("float", "semichords aft of mid-chord", False, "open_unit",
                             description="Theodorsen's a, -1 < a < 1"),
-        "density": Key("float", "kg/m^3", False, "positive", description="air density"),
-        "altitude": Key("float", "m", False, None, description="ISA geopotential altitude, instead of density"),
+        "density": Key("float", "kg/m^3", False, "positive", description="air density", limits=_DENSITY[0],
+                       limits_why=_DENSITY[1]),
+        "altitude": Key("float", "m", False, None, description="ISA geopotential altitude, instead of density",
+                        limits=_altitude_limits),
     },
     "flutter": {
         "modes": Key("int", "-", False, "positive", description="number of exact modes",
                      maximum=_flutter_modes_maximum),
         "method": Key("str", "-", False, None, METHODS, "flutter solver"),
-        "speed_min": Key("float", "m/s", False, "positive", description="lowest airspeed of the sweeps"),
-        "speed_max": Key("float", "m/s", False, "positive", description="highest airspeed searched"),
+        "speed_min": Key("float", "m/s", False, "positive", description="lowest airspeed of the sweeps",
+                         limits=_SPEED[0], limits_why=_SPEED[1]),
+        "speed_max": Key("float", "m/s", False, "positive", description="highest airspeed searched",
+                         limits=_SPEED[0], limits_why=_SPEED[1]),
         "sensitivities": Key("bool", "-", description="compute dV_f/dp and domega_f/dp"),
     },
     "output": {
@@ -191,6 +223,15 @@ def _resolve_include(name, base: Path, fname: str) -> Path:
                      f"bundled data sets ('aeromodal studies' lists them){hint}")
 
 
+def limits_of(spec: Key):
+    """``((lo, hi), why)``: the plausibility limits of a float key [its unit], inclusive, or None."""
+    if spec.limits is None:
+        return None
+    if callable(spec.limits):
+        return spec.limits()
+    return spec.limits, spec.limits_why
+
+
 def _check_value(fname: str, table: str, key: str, spec: Key, value):
     where = f"{fname}: [{table}] {key} = {value!r}"
     unit = f" [{spec.unit}]" if spec.unit != "-" else ""
@@ -221,6 +262,11 @@ def _check_value(fname: str, table: str, key: str, spec: Key, value):
         top, why = spec.maximum()
         if value > top:
             raise StudyError(f"{where}: must be from 1 to {top}{unit} ({why})")
+    limit = limits_of(spec)
+    if limit is not None:
+        (lo, hi), why = limit
+        if not lo <= value <= hi:
+            raise StudyError(f"{where}: outside the plausible range {lo:g} to {hi:g}{unit} ({why})")
     if spec.rule == "open_unit" and not -1.0 < value < 1.0:
         raise StudyError(f"{where}: must satisfy -1 < {key} < 1{unit} (the elastic axis must lie within the chord)")
     if spec.choices:
@@ -284,6 +330,10 @@ def load_study(path) -> Study:
     for key, spec in SCHEMA["structure"].items():
         if spec.required and key not in structure:
             raise StudyError(f"{fname}: [structure] missing key {key!r} ({spec.description} [{spec.unit}])")
+    flutter = tables.get("flutter", {})
+    if "speed_min" in flutter and "speed_max" in flutter and not flutter["speed_min"] < flutter["speed_max"]:
+        raise StudyError(f"{fname}: [flutter] speed_min = {flutter['speed_min']!r} and speed_max = "
+                         f"{flutter['speed_max']!r}: need speed_min < speed_max [m/s]")
     aero = tables.get("aerodynamics", {})
     if "density" in aero and "altitude" in aero:
         raise StudyError(f"{fname}: [aerodynamics] give either 'density' [kg/m^3] or 'altitude' [m], not both")

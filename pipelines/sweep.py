@@ -41,12 +41,28 @@ import numpy as np
 from aero.flutter import STATUSES as FLUTTER_STATUSES
 
 from .errors import OutputError, PipelineError, StudyError
-from .study import SCHEMA, _suggest
+from .study import SCHEMA, _suggest, limits_of
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
-           "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted"]
+           "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers"]
+
+#: the most cases a sweep may have [-], checked before any value is generated: every case's values and results
+#: are held in memory (about 100 bytes a case) and a case takes about 10 ms, so 10^6 cases are about 3 hours on
+#: one core. A later issue raises it by streaming the cases.
+MAX_CASES = 1_000_000
+#: local worker processes (and LocalCluster workers) allowed per core: each worker holds about 240 MB
+WORKERS_PER_CORE = 4
+
+
+def max_workers() -> int:
+    """The most local worker processes (or LocalCluster workers) a sweep may start [-]:
+    :data:`WORKERS_PER_CORE` times ``os.cpu_count()``."""
+    import os
+
+    return WORKERS_PER_CORE * (os.cpu_count() or 1)
 
 SWEEPABLE = tuple(SCHEMA["structure"]) + ("semi_chord", "elastic_axis", "density", "altitude")
+_SPECS = {**SCHEMA["structure"], **{k: SCHEMA["aerodynamics"][k] for k in SWEEPABLE if k in SCHEMA["aerodynamics"]}}
 UNITS = {**{k: v.unit for k, v in SCHEMA["structure"].items()},
          **{k: SCHEMA["aerodynamics"][k].unit for k in ("semi_chord", "elastic_axis", "density", "altitude")}}
 #: result columns of every case: name -> unit
@@ -97,6 +113,31 @@ def _number(fname, name, key, v):
     return float(v)
 
 
+def _outside(name, v) -> str | None:
+    """Why the value ``v`` of the parameter ``name`` lies outside its plausibility limits, or None."""
+    limit = limits_of(_SPECS[name])
+    if limit is None:
+        return None
+    (lo, hi), why = limit
+    if lo <= v <= hi:
+        return None
+    return f"{name} = {float(v)!r}: outside the plausible range {lo:g} to {hi:g} [{UNITS[name]}] ({why})"
+
+
+def _plausible(fname, name, key, v):
+    """``v``, a value of parameter ``name`` given as ``key``: a one-line :class:`StudyError` outside its limits."""
+    v = _number(fname, name, key, v)
+    problem = _outside(name, v)
+    if problem is not None:
+        raise StudyError(f"{fname}: [sweep.parameters] {name}.{key}: {problem}")
+    return v
+
+
+def _too_many(fname, what, n) -> StudyError:
+    return StudyError(f"{fname}: [sweep] {what} = {n} cases: at most pipelines.sweep.MAX_CASES = {MAX_CASES} "
+                      "cases per sweep (all are held in memory; split the sweep)")
+
+
 def sweep_spec(study) -> SweepSpec:
     """The :class:`SweepSpec` of ``study``'s ``[sweep]`` table; :class:`StudyError` (one line) when ill-posed."""
     fname = study.path.name
@@ -121,23 +162,54 @@ def sweep_spec(study) -> SweepSpec:
         if "samples" in sw:
             raise StudyError(f"{fname}: [sweep] samples applies to kind = \"random\", not grid")
         axes = [_grid_axis(fname, n, params[n]) for n in names]
+        cases = math.prod(len(a) for a in axes)
+        if cases > MAX_CASES:
+            raise _too_many(fname, "the grid of " + " x ".join(str(len(a)) for a in axes), cases)
         mesh = np.meshgrid(*axes, indexing="ij")
         values = np.stack([m.ravel() for m in mesh], axis=1)
         return SweepSpec("grid", names, _ro(values))
     samples = sw.get("samples")
     if samples is None:
         raise StudyError(f"{fname}: [sweep] kind = \"random\" needs samples (a whole number >= 1)")
+    if samples > MAX_CASES:
+        raise _too_many(fname, "samples", samples)
     seed = sw.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise StudyError(f"{fname}: [sweep] seed = {seed!r}: expected a whole number >= 0")
     dists = [_distribution(fname, n, params[n]) for n in names]
-    values = np.empty((samples, len(names)))
+    return SweepSpec("random", names, _ro(_draw(seed, samples, dists)), seed)
+
+
+def _exp(x: float) -> float:
+    """``math.exp``, inf where it overflows (a lognormal sample far outside the limits: that case fails)."""
+    try:
+        return math.exp(x)
+    except OverflowError:
+        return math.inf
+
+
+def _draw(seed: int, samples: int, dists) -> np.ndarray:
+    """The random values, (samples, parameters): case i from ``numpy.random.default_rng([seed, i])``, its
+    parameters in order. normal(a, b) is ``a + b z`` and uniform(a, b) ``a + (b - a) u``, from the generator's
+    standard normal ``z`` and uniform ``u`` draws: numpy's own formulas, so the values are those of
+    ``rng.normal`` and ``rng.uniform`` bit for bit, computed on whole columns."""
+    kinds = [d for d, _, _ in dists]
+    raw = np.empty((samples, len(dists)))
+    generator, pcg, sequence = np.random.Generator, np.random.PCG64, np.random.SeedSequence
     for i in range(samples):
-        rng = np.random.default_rng([seed, i])
-        for j, (dist, a, b) in enumerate(dists):
-            values[i, j] = {"normal": rng.normal, "uniform": rng.uniform,
-                            "lognormal": lambda m, s: math.exp(rng.normal(math.log(m), s))}[dist](a, b)
-    return SweepSpec("random", names, _ro(values), seed)
+        rng = generator(pcg(sequence([seed, i])))
+        row = raw[i]
+        for j, kind in enumerate(kinds):
+            row[j] = rng.random() if kind == "uniform" else rng.standard_normal()
+    values = np.empty_like(raw)
+    for j, (kind, a, b) in enumerate(dists):
+        if kind == "normal":
+            values[:, j] = a + b * raw[:, j]
+        elif kind == "uniform":
+            values[:, j] = a + (b - a) * raw[:, j]
+        else:  # lognormal: exp by math.exp, as before (numpy's exp may differ in the last bit)
+            values[:, j] = [_exp(x) for x in (math.log(a) + b * raw[:, j]).tolist()]
+    return values
 
 
 def _ro(a):
@@ -155,7 +227,7 @@ def _grid_axis(fname, name, p):
         vals = p["values"]
         if not isinstance(vals, list) or not vals:
             raise StudyError(f"{fname}: [sweep.parameters] {name}.values must be a non-empty list [{UNITS[name]}]")
-        return np.array([_number(fname, name, "values", v) for v in vals])
+        return np.array([_plausible(fname, name, "values", v) for v in vals])
     if keys != {"start", "stop", "num"}:
         raise StudyError(f"{fname}: [sweep.parameters] {name}: give values = [...] or start, stop and num "
                          f"(got {', '.join(sorted(keys)) or 'nothing'})")
@@ -163,7 +235,10 @@ def _grid_axis(fname, name, p):
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
         raise StudyError(f"{fname}: [sweep.parameters] {name}.num = {num!r}: the range is empty; need a whole "
                          "number >= 1")
-    return np.linspace(_number(fname, name, "start", p["start"]), _number(fname, name, "stop", p["stop"]), num)
+    start, stop = _plausible(fname, name, "start", p["start"]), _plausible(fname, name, "stop", p["stop"])
+    if num > MAX_CASES:
+        raise _too_many(fname, f"{name}.num", num)
+    return np.linspace(start, stop, num)
 
 
 def _distribution(fname, name, p):
@@ -177,6 +252,10 @@ def _distribution(fname, name, p):
         raise StudyError(f"{fname}: [sweep.parameters] {name}: a {dist} distribution takes {a_key} and {b_key}"
                          + (f" (not {', '.join(sorted(extra))})" if extra else ""))
     a, b = _number(fname, name, a_key, p[a_key]), _number(fname, name, b_key, p[b_key])
+    if not (dist == "lognormal" and a <= 0):  # a non-positive median is refused below
+        _plausible(fname, name, a_key, a)  # the location: mean, median; uniform: low and high
+    if dist == "uniform":
+        _plausible(fname, name, b_key, b)
     if dist == "normal" and b < 0 or dist == "lognormal" and (a <= 0 or b < 0):
         raise StudyError(f"{fname}: [sweep.parameters] {name}: need std/sigma >= 0 (and median > 0 for lognormal)")
     if dist == "uniform" and not a < b:
@@ -211,7 +290,9 @@ def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=N
     reasons : list of str
         Why a case did not flutter or failed ("" for a flutter point).
 
-    Every case runs :func:`aero.analysis.analyse`, the chain ``aeromodal flutter`` runs. Only the domain errors that
+    A sampled value outside its key's plausibility limits (:func:`pipelines.study.limits_of`) makes the case
+    "failed" with that reason before any solver runs. Every other case runs :func:`aero.analysis.analyse`, the
+    chain ``aeromodal flutter`` runs. Only the domain errors that
     mean "this sample is non-physical or unsolvable" (:class:`modal.ModalError`, :class:`aero.errors.AeroError`)
     make a case "failed"; anything else is a bug and propagates. Runs in a worker process (local or Dask); a pure
     function of its inputs.
@@ -229,12 +310,18 @@ def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=N
     reasons = []
     for i, row in enumerate(rows):
         p = dict(base)
+        implausible = None
         for name, v in zip(names, row):
             p[name] = float(v)
+            implausible = implausible or _outside(name, p[name])
             if name == "altitude":
                 p.pop("density", None)
             elif name == "density":
                 p.pop("altitude", None)
+        if implausible is not None:  # a sample beyond the study schema's limits: the solvers would overflow
+            out["status"][i] = STATUS["failed"]
+            reasons.append(f"StudyError: {implausible}")
+            continue
         try:
             beam = CantileverBeam(**{k: p[k] for k in SCHEMA["structure"]})
             section = Section(p["semi_chord"], p["elastic_axis"], density=p.get("density"), altitude=p.get("altitude"))
@@ -587,9 +674,14 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
     from ._io import check_target
     from .results import input_digest
 
+    if scheduler is not None and scheduler_problem(scheduler):
+        raise PipelineError(scheduler_problem(scheduler))
     spec = sweep_spec(study)
     base = _base_values(study)
     workers = _whole("--workers", workers, os.cpu_count() or 1)
+    if not scheduler and workers > max_workers():
+        raise PipelineError(f"--workers {workers}: at most {max_workers()} local workers "
+                            f"({WORKERS_PER_CORE} x {os.cpu_count() or 1} cores; each takes about 240 MB)")
     chunk = _whole("chunk", chunk)
     out = Path(output)
     part = out.with_name(out.name + ".part")
@@ -646,6 +738,10 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
         raise stopped("interrupted" + (" (SIGTERM)" if term else ""), 143 if term else 130) from None
     except lost as exc:
         raise stopped(f"stopped ({type(exc).__name__}: {_one_line(exc)})") from None
+    except _ConnectFailed:
+        if not finished:  # nothing to resume: leave no checkpoint that would refuse the next run
+            ck.remove()
+        raise
     bar.close()
     records = np.concatenate([finished[i][0] for i in sorted(finished)]) if finished else np.zeros(0, CASE_DTYPE)
     reasons = [r for i in sorted(finished) for r in finished[i][1]]
@@ -849,6 +945,27 @@ def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
                 os.environ[k] = v
 
 
+#: the forms of a Dask scheduler address accepted: ``[scheme://]host:port``, host a name, IPv4 or [IPv6]
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+_ADDRESS = re.compile(r"^(?:(?P<scheme>[A-Za-z][A-Za-z0-9+.-]*)://)?"
+                      r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9._-]*[A-Za-z0-9])?)"
+                      r":(?P<port>[0-9]{1,5})$")
+
+
+def scheduler_problem(address) -> str | None:
+    """Why ``address`` is not a Dask scheduler address of the form ``[scheme://]host:port`` (scheme one of
+    :data:`SCHEDULER_SCHEMES`, port 1..65535), or None. Only the form is checked; connecting is :func:`run_sweep`'s."""
+    m = _ADDRESS.match(address) if isinstance(address, str) else None
+    if m is not None and (m["scheme"] or "tcp").lower() in SCHEDULER_SCHEMES and 1 <= int(m["port"]) <= 65535:
+        return None
+    return (f"--scheduler {address!r} is not a Dask scheduler address: expected [scheme://]host:port, e.g. "
+            f"tcp://127.0.0.1:8786 (scheme {', '.join(SCHEDULER_SCHEMES)}; port 1 to 65535)")
+
+
+class _ConnectFailed(PipelineError):
+    """The Dask scheduler could not be reached: nothing ran."""
+
+
 def _execute_dask(tasks, handle, workers, scheduler, dask_local):
     import logging
 
@@ -871,8 +988,12 @@ def _execute_dask(tasks, handle, workers, scheduler, dask_local):
         try:
             client = Client(cluster if cluster is not None else scheduler)
         except (OSError, TimeoutError) as exc:
-            raise PipelineError(f"cannot connect to the Dask scheduler {scheduler!r} ({_one_line(exc)}): check "
-                                "--scheduler") from None
+            import dask
+
+            timeout = dask.config.get("distributed.comm.timeouts.connect", "?")
+            raise _ConnectFailed(f"cannot connect to the Dask scheduler {scheduler!r}: tried for {timeout} "
+                                 f"(distributed.comm.timeouts.connect) and got {_one_line(exc)}; check that the "
+                                 "scheduler runs at that address (--scheduler)") from None
         futures = [client.submit(_chunk_task, *t, pure=False) for t in tasks]
         try:
             for fut in as_completed(futures):
