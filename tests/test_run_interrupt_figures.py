@@ -1,0 +1,74 @@
+"""An interrupt or a failure while a run draws its figures leaves the result file and the figures as they were
+(issue 9: Ctrl-C in the figure stage exited 130 'interrupted' after OUT had already been replaced)."""
+
+from __future__ import annotations
+
+import pytest
+
+from pipelines import figures
+from pipelines.cli import main
+from pipelines.study import DATA_DIR
+
+STUDY = f'include = "{DATA_DIR / "goland_1945.toml"}"\n[flutter]\nmodes = 2\n'
+
+
+def _leftovers(d):
+    return sorted(p.name for p in d.iterdir() if p.name.startswith("."))
+
+
+@pytest.mark.parametrize("failure, status", [(KeyboardInterrupt, 130), (RuntimeError, 70)])
+def test_a_stop_while_drawing_keeps_the_old_result_and_figures(tmp_path, monkeypatch, capsys, failure, status):
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY, encoding="utf-8")
+    out, figs = tmp_path / "r.h5", tmp_path / "figs"
+    figs.mkdir()
+    out.write_bytes(b"the previous result")
+    (figs / "mode_shapes.png").write_bytes(b"the previous figure")
+    (figs / "notes.txt").write_text("the user's own file", encoding="utf-8")
+    real = figures.save
+    calls = []
+
+    def save_then_stop(fig, path, force=True):
+        real(fig, path, force)
+        calls.append(path)
+        if len(calls) == 2:
+            raise failure("stopped while drawing")
+
+    monkeypatch.setattr(figures, "save", save_then_stop)
+    rc = main(["run", str(study), "-o", str(out), "--force", "--figures", str(figs), "-q"])
+    assert rc == status and len(calls) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert out.read_bytes() == b"the previous result"
+    assert (figs / "mode_shapes.png").read_bytes() == b"the previous figure"
+    assert sorted(p.name for p in figs.iterdir()) == ["mode_shapes.png", "notes.txt"]
+    assert _leftovers(tmp_path) == []  # no temporary result, no staging folder
+
+
+def test_a_complete_run_replaces_both(tmp_path, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY, encoding="utf-8")
+    out, figs = tmp_path / "r.h5", tmp_path / "figs"
+    figs.mkdir()
+    out.write_bytes(b"the previous result")
+    (figs / "notes.txt").write_text("the user's own file", encoding="utf-8")
+    assert main(["run", str(study), "-o", str(out), "--force", "--figures", str(figs / "sub" / "dir"), "-q"]) == 0
+    assert out.read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"
+    assert {p.name for p in (figs / "sub" / "dir").iterdir()} >= {"mode_shapes.png", "frequency_equation.png",
+                                                                  "flutter.png"}
+    assert (figs / "notes.txt").exists() and _leftovers(tmp_path) == [] and _leftovers(figs) == []
+
+
+@pytest.mark.parametrize("argv", [["modes", "--plot"], ["modes", "--plot-determinant"], ["flutter", "--plot"]])
+def test_an_unknown_figure_format_is_refused_before_any_work(tmp_path, monkeypatch, capsys, argv):
+    import modal
+
+    def no_work(*a, **k):
+        raise AssertionError("the analysis started")
+
+    monkeypatch.setattr(modal.CantileverBeam, "modes", no_work)
+    target = tmp_path / "out.xyz"
+    rc = main([argv[0], str(DATA_DIR / "goland_1945.toml"), argv[1], str(target)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "unknown format 'xyz'" in err and "png" in err
+    assert not target.exists()
