@@ -119,6 +119,7 @@ class WriteFailed(OutputError):
 
     def __init__(self, path, code, hint: str | None = None):
         self.path, self.errno = Path(path), code
+        path = _shown(self.path)
         reason = os.strerror(code) if code else "the write failed"
         name = errno.errorcode.get(code, "") if code else ""
         if hint is None:
@@ -126,6 +127,14 @@ class WriteFailed(OutputError):
                     + ("free some space or " if code in (errno.ENOSPC, errno.EDQUOT) else "")
                     + "choose another output directory")
         super().__init__(f"cannot write {str(path)!r}: {reason}" + (f" ({name}; {hint})" if name else f" ({hint})"))
+
+
+def _shown(path: Path) -> Path:
+    """``path`` as the user knows it: a temporary of this process (a staging directory such as the figures' of
+    ``aeromodal run``, or a nested temporary) shown by the name it is renamed to."""
+    own = re.compile(rf"^\.(?P<name>.+)\.{re.escape(_host())}\.{os.getpid()}\.[a-z0-9_]+\.part$")
+    parts = [m["name"] if (m := own.match(part)) else part for part in path.parts]
+    return Path(*parts) if parts else path
 
 
 def _names(exc: OSError, tmp: Path) -> bool:

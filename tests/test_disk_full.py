@@ -166,6 +166,19 @@ def test_every_command_reports_a_full_disk_in_one_line(tmp_path, goland3_result,
         assert [p for p in out.rglob("*") if p.is_file()] == [] and hidden(out) == [], argv
 
 
+def test_a_figure_that_cannot_be_written_is_named_by_its_final_path_not_a_temporary(tmp_path, full_at_fsync,
+                                                                                    capsys):
+    study = tmp_path / "wing.toml"
+    study.write_text(RUN, encoding="utf-8")
+    full_at_fsync(2)  # 1: the result file, 2: the first figure
+    assert main(["run", str(study), "-o", str(tmp_path / "r.h5"), "--figures", str(tmp_path / "figs"), "-q"]) == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert line.startswith(f"aeromodal: error: cannot write {str(tmp_path / 'figs' / 'frequency_equation.png')!r}: "
+                           "No space left on device (ENOSPC; "), line
+    assert not (tmp_path / "r.h5").exists() and hidden(tmp_path) == []
+    assert not (tmp_path / "figs").exists() or list((tmp_path / "figs").iterdir()) == []
+
+
 @pytest.mark.parametrize("n, named", [(1, "s.h5.part/header.json"), (2, "s.h5.part/chunk-000000000.json"),
                                       (3, "s.h5")])
 def test_a_sweep_that_cannot_write_its_checkpoint_or_result_says_so_and_resumes(tmp_path, full_at_fsync, capsys,
