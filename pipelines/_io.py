@@ -57,8 +57,9 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
-def stale_temporaries(target) -> list[Path]:
-    """Temporary files of ``target`` left by dead processes of this host (see the module docstring)."""
+def stale_temporaries(target, directories: bool = False) -> list[Path]:
+    """Temporary files of ``target`` left by dead processes of this host (see the module docstring); with
+    ``directories``, staging folders of that name instead (``aeromodal run``'s figures)."""
     target = Path(target)
     parent = target.parent if str(target.parent) else Path(".")
     pattern = re.compile(rf"^\.{re.escape(target.name)}\.(?P<host>[A-Za-z0-9_-]+)\.(?P<pid>[0-9]+)\.[a-z0-9_]+\.part$")
@@ -76,7 +77,8 @@ def stale_temporaries(target) -> list[Path]:
         if pid == me or pid <= 0 or _pid_alive(pid):
             continue
         try:
-            if not stat.S_ISREG(entry.stat(follow_symlinks=False).st_mode):
+            mode = entry.stat(follow_symlinks=False).st_mode
+            if not (stat.S_ISDIR(mode) if directories else stat.S_ISREG(mode)):
                 continue
         except OSError:
             continue
@@ -90,6 +92,15 @@ def _remove_stale(target) -> None:
             p.unlink()
         except OSError:  # gone already, or not ours to delete after all: leave it
             pass
+
+
+def remove_stale_staging(target) -> None:
+    """Remove the staging folders of ``target`` (``.NAME.<host>.<pid>.<random>.part/``) left by dead processes of
+    this host; those of live processes and anything else are left alone."""
+    import shutil
+
+    for p in stale_temporaries(target, directories=True):
+        shutil.rmtree(p, ignore_errors=True)
 
 
 def _same_file(a: Path, b: Path) -> bool:

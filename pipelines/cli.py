@@ -220,7 +220,7 @@ def _run(args) -> int:
         else:
             record, times = run_study(study, method=args.method)
             t0 = time.perf_counter()
-            write_results(tmp, record, force=True)
+            write_results(tmp, record, atomic=False)  # tmp is this command's own temporary
             times["write"] = time.perf_counter() - t0
             if cached is not None:
                 with atomic_path(cached, force=True) as ctmp:
@@ -247,12 +247,13 @@ def _staged_figures(results, directory, formats) -> list:
     import shutil
     import tempfile
 
-    from ._io import temporary_prefix
+    from ._io import remove_stale_staging, temporary_prefix
     from .figures import figures_from_results
 
     target = Path(directory)
     parent = target.parent if str(target.parent) else Path(".")
     parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_staging(target)  # left by a run that was killed while drawing
     staging = Path(tempfile.mkdtemp(prefix=temporary_prefix(target), suffix=".part", dir=parent))
     try:
         drawn = figures_from_results(results, staging, formats=formats)

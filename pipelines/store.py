@@ -113,23 +113,32 @@ def _attrs(obj, **values):
         obj.attrs[k] = "" if v is None else v
 
 
-def write_results(path, record, force: bool = False, _fail_after: str | None = None) -> str:
+def write_results(path, record, force: bool = False, _fail_after: str | None = None, atomic: bool = True) -> str:
     """Write ``record`` (a :class:`pipelines.results.RunRecord`) to ``path`` atomically; returns its SHA-256.
 
-    ``_fail_after`` (tests only) raises after the named group is written, to check that a failed write
-    leaves no partial file under the final name.
+    With ``atomic=False`` the file is written straight to ``path``: for a caller that writes into a temporary of
+    its own (``aeromodal run`` keeps the result a temporary until its figures are complete), so that no second,
+    nested temporary is made. ``_fail_after`` (tests only) raises after the named group is written, to check
+    that a failed write leaves no partial file under the final name.
     """
+    if not atomic:
+        _write_image(path, record, _fail_after)
+        return file_sha256(path)
     with atomic_path(path, force=force) as tmp:
-        with hdf5_image(tmp) as f:
-            _attrs(f, format=FORMAT, format_version=FORMAT_VERSION, aeromodal_version=record.version,
-                   study_name=record.study_name)
-            for name, writer in record.writers():
-                g = new_group(f, name)
-                writer(g)
-                if _fail_after == name:
-                    raise RuntimeError(f"injected failure after writing /{name}")
+        _write_image(tmp, record, _fail_after)
         digest = file_sha256(tmp)
     return digest
+
+
+def _write_image(path, record, fail_after):
+    with hdf5_image(path) as f:
+        _attrs(f, format=FORMAT, format_version=FORMAT_VERSION, aeromodal_version=record.version,
+               study_name=record.study_name)
+        for name, writer in record.writers():
+            g = new_group(f, name)
+            writer(g)
+            if fail_after == name:
+                raise RuntimeError(f"injected failure after writing /{name}")
 
 
 def is_results_file(path) -> bool:

@@ -170,7 +170,7 @@ def test_a_figure_that_cannot_be_written_is_named_by_its_final_path_not_a_tempor
                                                                                     capsys):
     study = tmp_path / "wing.toml"
     study.write_text(RUN, encoding="utf-8")
-    full_at_fsync(2)  # 1: the result file, 2: the first figure
+    full_at_fsync(1)  # 1: the first figure (the result stays run's own temporary, synced once the figures are done)
     assert main(["run", str(study), "-o", str(tmp_path / "r.h5"), "--figures", str(tmp_path / "figs"), "-q"]) == 2
     line = one_error_line(capsys.readouterr().err)
     assert line.startswith(f"aeromodal: error: cannot write {str(tmp_path / 'figs' / 'frequency_equation.png')!r}: "

@@ -646,9 +646,8 @@ def test_a_killed_run_leaves_a_temporary_the_next_run_removes(result2, tmp_path)
     out = tmp_path / "o.h5"
     code = ("import sys, time, pipelines.store as s\n"
             "real = s.write_results\n"
-            "def slow(path, record, force=False, _fail_after=None):\n"
-            "    with s.atomic_path(path, force=force) as tmp:\n"
-            "        print('writing', flush=True); time.sleep(60)\n"
+            "def slow(path, record, **options):\n"  # run writes into its own temporary of OUT
+            "    print('writing', flush=True); time.sleep(60)\n"
             "s.write_results = slow\n"
             "from pipelines.cli import main\n"
             f"sys.exit(main(['run', {str(study)!r}, '-o', {str(out)!r}, '-q']))\n")

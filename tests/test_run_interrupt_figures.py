@@ -72,3 +72,26 @@ def test_an_unknown_figure_format_is_refused_before_any_work(tmp_path, monkeypat
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and "unknown format 'xyz'" in err and "png" in err
     assert not target.exists()
+
+
+def test_a_staging_folder_of_a_killed_run_is_removed_by_the_next(tmp_path, capsys):
+    import subprocess
+    import sys
+
+    from pipelines._io import temporary_prefix
+
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY, encoding="utf-8")
+    figs = tmp_path / "figs"
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    pid = int(dead.stdout)  # a process that has ended
+    prefix = temporary_prefix(figs).rsplit(".", 2)[0]  # ".figs.<host>"
+    stale = tmp_path / f"{prefix}.{pid}.abc123.part"
+    live = tmp_path / f"{prefix}.{1}.def456.part"  # pid 1 is alive: never touched
+    other = tmp_path / ".figs.elsewhere.12345.abc.part"  # another host: never touched
+    for d in (stale, live, other):
+        d.mkdir()
+        (d / "x.png").write_bytes(b"x")
+    assert main(["run", str(study), "-o", str(tmp_path / "r.h5"), "--figures", str(figs), "-q"]) == 0
+    capsys.readouterr()
+    assert not stale.exists() and live.exists() and other.exists()
