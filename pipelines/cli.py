@@ -439,7 +439,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     m = sub.add_parser("modes", parents=[common], help="natural frequencies and modes of a study's structure")
     m.add_argument("study", help="study file (TOML)")
-    m.add_argument("-n", type=int, default=6, help="number of modes (default 6)")
+    m.add_argument("-n", type=int, default=6, help="number of modes (default 6; at most modal.MAX_MODES = 1000)")
     m.add_argument("--json", action="store_true", help="print JSON instead of the table")
     m.add_argument("--plot", metavar="FILE", help="write the mode shapes figure (png, pdf, svg; Banerjee Fig. 3)")
     m.add_argument("--plot-determinant", metavar="FILE",

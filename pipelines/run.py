@@ -47,9 +47,13 @@ def flutter_study(study, method: str | None = None, sweep: bool = True, basis=No
     the V-g diagram.
     """
     from aero.analysis import analyse
+    from aero.errors import FlutterInputError
 
-    return analyse(study.beam, section_of(study), **chain_options(study, method), curves=sweep, basis=basis,
-                   sensitivities=sensitivities)
+    try:
+        return analyse(study.beam, section_of(study), **chain_options(study, method), curves=sweep, basis=basis,
+                       sensitivities=sensitivities)
+    except FlutterInputError as exc:  # a [flutter] value the chain refuses: say where it came from
+        raise StudyError(f"{study.path.name}: [flutter] {exc}") from None
 
 
 def chain_options(study, method: str | None = None) -> dict:

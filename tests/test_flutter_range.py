@@ -254,3 +254,26 @@ def test_a_pk_failure_shows_plain_numbers(nominal):
     with pytest.raises(FlutterError) as info:  # no iterations allowed: it cannot converge
         pk_point(nominal.model, np.float64(55.0), np.float64(0.8), np.eye(nominal.model.n)[:, 0], max_iter=0)
     assert "V = 55.0 m/s (k = 0.8)" in str(info.value) and "np." not in str(info.value)
+
+
+def test_speed_min_above_the_default_speed_max_names_the_file_and_the_default(tmp_path, capsys):
+    path = _study(tmp_path, "[flutter]\nspeed_min = 500.0\n", name="vm.toml")
+    assert main(["flutter", path]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    import re
+
+    m = re.search(r"vm\.toml: \[flutter\] speed_min = 500 m/s is not below the default speed_max = ([0-9.]+) m/s "
+                  r"\(1\.5 x the divergence speed\); give speed_max too", err)
+    assert m, err
+    # 1.5 x the strip-theory divergence speed of REFERENCES.md's closed form (6 modes converge it to ~3e-5)
+    vd = _closed_form_divergence(load_study(GOLAND))
+    assert float(m.group(1)) == pytest.approx(1.5 * vd, rel=1e-4)
+
+
+def test_modes_help_states_the_maximum(capsys):
+    import modal
+
+    assert main(["modes", "-h"]) == 0  # --help is a status, not an exception
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert f"at most modal.MAX_MODES = {modal.MAX_MODES}" in help_text

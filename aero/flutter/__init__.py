@@ -38,9 +38,15 @@ def speed_range(model: FlutterModel, speed_min: float | None = None, speed_max: 
     ``max(omega_n) b`` (the speed at which the highest mode has reduced frequency 1); ``speed_min`` defaults to
     :data:`SPEED_MIN_FRACTION` times ``speed_max``, near zero speed.
     """
-    if speed_max is None:
+    default_max = speed_max is None
+    if default_max:
         ref = divergence_speed if divergence_speed else float(model.omega_n.max()) * model.semi_chord
         speed_max = SPEED_MAX_FACTOR * ref
+        basis = "the divergence speed" if divergence_speed else "max(omega_n) b"
+        if speed_min is not None and not isinstance(speed_min, bool) and isinstance(speed_min, (int, float)) \
+                and speed_min >= speed_max:
+            raise FlutterInputError(f"speed_min = {float(speed_min):g} m/s is not below the default speed_max = "
+                                    f"{speed_max:g} m/s ({SPEED_MAX_FACTOR:g} x {basis}); give speed_max too")
     if speed_min is None:
         speed_min = SPEED_MIN_FRACTION * speed_max
     return check_speed_range(speed_min, speed_max)
