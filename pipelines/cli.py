@@ -305,12 +305,11 @@ def _show(args) -> int:
 
 def _plot(args) -> int:
     from ._io import check_directory
-    from .figures import figures_from_results
     from .results import load
 
     results = load(args.results)
     check_directory(args.figures)
-    paths = figures_from_results(results, args.figures)
+    paths = _staged_figures(results, args.figures, ("png",))  # all or nothing, as in run
     for p in paths:
         print(p)
     return 0

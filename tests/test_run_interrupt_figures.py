@@ -95,3 +95,21 @@ def test_a_staging_folder_of_a_killed_run_is_removed_by_the_next(tmp_path, capsy
     assert main(["run", str(study), "-o", str(tmp_path / "r.h5"), "--figures", str(figs), "-q"]) == 0
     capsys.readouterr()
     assert not stale.exists() and live.exists() and other.exists()
+
+
+def test_plot_that_fails_leaves_no_half_filled_or_empty_folder(tmp_path, monkeypatch, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY, encoding="utf-8")
+    out = tmp_path / "r.h5"
+    assert main(["run", str(study), "-o", str(out), "-q"]) == 0
+
+    def fail(fig, path, force=True):
+        raise RuntimeError("cannot draw")
+
+    monkeypatch.setattr(figures, "save", fail)
+    assert main(["plot", str(out), "--figures", str(tmp_path / "new")]) == 70
+    capsys.readouterr()
+    assert not (tmp_path / "new").exists() and _leftovers(tmp_path) == []
+    monkeypatch.undo()
+    assert main(["plot", str(out), "--figures", str(tmp_path / "new")]) == 0
+    assert {p.name for p in (tmp_path / "new").iterdir()} >= {"mode_shapes.png", "flutter.png"}
