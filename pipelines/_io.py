@@ -59,10 +59,12 @@ def _pid_alive(pid: int) -> bool:
 
 def stale_temporaries(target, directories: bool = False) -> list[Path]:
     """Temporary files of ``target`` left by dead processes of this host (see the module docstring); with
-    ``directories``, staging folders of that name instead (``aeromodal run``'s figures)."""
+    ``directories``, staging folders of that name instead (``aeromodal run``'s figures). A ``target`` named
+    ``*`` stands for every target in its directory (one scan for a folder of many files, e.g. a checkpoint)."""
     target = Path(target)
     parent = target.parent if str(target.parent) else Path(".")
-    pattern = re.compile(rf"^\.{re.escape(target.name)}\.(?P<host>[A-Za-z0-9_-]+)\.(?P<pid>[0-9]+)\.[a-z0-9_]+\.part$")
+    name = ".+" if target.name == "*" else re.escape(target.name)
+    pattern = re.compile(rf"^\.{name}\.(?P<host>[A-Za-z0-9_-]+)\.(?P<pid>[0-9]+)\.[a-z0-9_]+\.part$")
     host, me = _host(), os.getpid()
     out = []
     try:
@@ -86,7 +88,9 @@ def stale_temporaries(target, directories: bool = False) -> list[Path]:
     return sorted(out)
 
 
-def _remove_stale(target) -> None:
+def remove_stale(target) -> None:
+    """Remove the temporary files of ``target`` (or, for a ``target`` named ``*``, of every file in its directory)
+    left by dead processes of this host; those of live processes and anything else are left alone."""
     for p in stale_temporaries(target):
         try:
             p.unlink()
@@ -257,7 +261,7 @@ def check_directory(path, purpose: str = "figures") -> None:
 
 
 @contextmanager
-def atomic_path(target, force: bool = True, inputs=(), hint: str | None = None):
+def atomic_path(target, force: bool = True, inputs=(), hint: str | None = None, clean: bool = True):
     """Yield a temporary path beside ``target``; on success rename it onto ``target``, on failure delete it.
 
     Parameters
@@ -270,6 +274,9 @@ def atomic_path(target, force: bool = True, inputs=(), hint: str | None = None):
         Files the target may not be (:func:`check_target`) [path].
     hint : str, optional
         What the user should do when the write fails, for the message of :class:`WriteFailed`.
+    clean : bool
+        Remove stale temporaries of ``target`` first (default); a writer of many files in one folder passes
+        False and calls :func:`remove_stale` once for the folder instead of scanning it for every file.
 
     The temporary file is ``.NAME.<host>.<pid>.<random>.part``; stale ones of dead processes of this host for
     the same target are removed first (module docstring). The complete temporary is fsynced before the rename
@@ -280,7 +287,8 @@ def atomic_path(target, force: bool = True, inputs=(), hint: str | None = None):
     target = Path(target)
     parent = target.parent if str(target.parent) else Path(".")
     check_target(target, force, inputs)
-    _remove_stale(target)
+    if clean:  # a writer of many files in one folder passes False and calls remove_stale(folder / "*") once
+        remove_stale(target)
     try:
         fd, name = tempfile.mkstemp(prefix=temporary_prefix(target), suffix=".part", dir=parent)
     except OSError as exc:  # e.g. no inode left, a read-only file system

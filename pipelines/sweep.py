@@ -421,54 +421,21 @@ CHECKPOINT_FORMAT = "aeromodal-sweep-checkpoint"
 CHECKPOINT_VERSION = 1
 _HEADER = "header.json"
 _CHUNK = re.compile(r"^chunk-(?P<start>[0-9]{9,})\.json$")
+#: a temporary of a checkpoint file (pipelines._io.atomic_path names them so)
+_TEMPORARY = re.compile(r"^\.(?:header\.json|chunk-[0-9]{9,}\.json)\.[A-Za-z0-9_-]+\.[0-9]+\.[a-z0-9_]+\.part$")
 
 
-def _pid_alive(pid: int) -> bool:
-    import os
-
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError, ValueError):  # someone else's process, or not ours to judge
-        return True
-    return True
+_RESUME_HINT = ("the checkpoint keeps every chunk finished before: free some space, then run again with "
+                "--resume")
 
 
-def _write_file(path, text: str, shown=None) -> None:
-    """Write ``path`` whole or not at all: a temporary name in the same directory, fsync, rename.
+def _write_file(path, text: str) -> None:
+    """Write ``path`` whole or not at all (:func:`pipelines._io.atomic_path`: a temporary beside it, fsync,
+    rename); a failed write (disk full, ...) is one line naming ``path``, finished chunks kept for --resume."""
+    from ._io import atomic_path
 
-    A failed write (disk full, ...) is one :class:`~pipelines._io.WriteFailed` line naming ``shown`` (default
-    ``path``) [path], with the temporary removed and the finished chunks kept for ``--resume``.
-    """
-    import os
-
-    from ._io import write_failure
-
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:  # gone already, or the file system refuses even that: the original error matters
-            pass
-        failed = write_failure(exc, tmp, path if shown is None else shown,
-                               "the checkpoint keeps every chunk finished before: free some space, then run again "
-                               "with --resume")
-        if failed is not None:
-            raise failed from None
-        raise
-
-
-def _stale(name: str, pattern) -> bool:
-    """A temporary of ``pattern`` (``...<pid>...``) whose process no longer exists."""
-    m = pattern.match(name)
-    return m is not None and not _pid_alive(int(m["pid"]))
+    with atomic_path(path, force=True, hint=_RESUME_HINT, clean=False) as tmp:  # finished() cleans once
+        tmp.write_text(text, encoding="utf-8")
 
 
 class _Checkpoint:
@@ -477,38 +444,31 @@ class _Checkpoint:
     * ``header.json``: format, input digest, cases, chunk size, parameters. The directory is created under a
       temporary name with its header and then renamed into place, so ``<output>.part`` always has a header.
     * ``chunk-<start>.json``: the records and reasons of the cases ``start ...`` of one finished chunk, each written
-      to a temporary name (``.chunk-<start>.json.<pid>.tmp``), fsynced and renamed: a half-written chunk is
-      never visible. Floats are written by ``repr``, which reads back to the same bits.
+      through :func:`pipelines._io.atomic_path` (a temporary ``.chunk-<start>.json.<host>.<pid>.<random>.part``,
+      fsynced and renamed): a half-written chunk is never visible. Floats are written by ``repr``, which reads
+      back to the same bits.
 
-    Nothing is ever rewritten in place, so a kill at any moment leaves a readable checkpoint.
+    Nothing is ever rewritten in place, so a kill at any moment leaves a readable checkpoint. Temporaries of dead
+    writers are removed when the checkpoint is read (:meth:`finished`), and the staging directory of a creation
+    killed before its rename by the next creation.
     """
-
-    _TMP = re.compile(r"^\.chunk-[0-9]+\.json\.(?P<pid>[0-9]+)\.tmp$|^\.header\.json\.(?P<hpid>[0-9]+)\.tmp$")
 
     def __init__(self, path, header):
         self.path, self.header = path, header
-
-    @staticmethod
-    def _new_dir_pattern(path):
-        return re.compile(rf"^\.{re.escape(path.name)}\.(?P<pid>[0-9]+)\.new$")
 
     @classmethod
     def create(cls, path, header: dict) -> "_Checkpoint":
         import json
         import os
         import shutil
+        import tempfile
 
-        parent = path.parent
-        pattern = cls._new_dir_pattern(path)
-        for entry in os.scandir(parent):  # directories of creations killed before their rename
-            if entry.is_dir(follow_symlinks=False) and _stale(entry.name, pattern):
-                shutil.rmtree(entry.path, ignore_errors=True)
-        tmp = parent / f".{path.name}.{os.getpid()}.new"
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        tmp.mkdir()
+        from ._io import remove_stale_staging, temporary_prefix
+
+        remove_stale_staging(path)  # directories of creations killed before their rename
+        tmp = Path(tempfile.mkdtemp(prefix=temporary_prefix(path), suffix=".part", dir=path.parent))
         try:
-            _write_file(tmp / _HEADER, json.dumps(header, sort_keys=True), shown=path / _HEADER)
+            _write_file(tmp / _HEADER, json.dumps(header, sort_keys=True))
             os.rename(tmp, path)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -553,21 +513,19 @@ class _Checkpoint:
         return self.path / f"chunk-{start:09d}.json"
 
     def finished(self, cases: int) -> dict:
-        """``start -> (records, reasons)`` of every readable finished chunk. Temporaries of dead writers are
-        removed; a chunk file that does not read back as one of this sweep's is logged and left out (its cases are
-        computed again: each case is a pure function of the inputs)."""
+        """``start -> (records, reasons)`` of every readable finished chunk; a chunk file that does not read back as
+        one of this sweep's is logged and left out (its cases are computed again: each case is a pure function of
+        the inputs)."""
         import json
         import logging
         import os
 
+        from ._io import remove_stale
+
         log = logging.getLogger("aeromodal")
+        remove_stale(self.path / "*")  # temporaries of writers killed mid-chunk
         out = {}
         for entry in os.scandir(self.path):
-            m = self._TMP.match(entry.name)
-            if m is not None:
-                if not _pid_alive(int(m["pid"] or m["hpid"])):
-                    os.unlink(entry.path)
-                continue
             m = _CHUNK.match(entry.name)
             if m is None:
                 continue
@@ -607,7 +565,7 @@ def _remove_checkpoint(path) -> None:
         path.unlink()
         return
     for entry in os.scandir(path):
-        if entry.name == _HEADER or _CHUNK.match(entry.name) or _Checkpoint._TMP.match(entry.name):
+        if entry.name == _HEADER or _CHUNK.match(entry.name) or _TEMPORARY.match(entry.name):
             os.unlink(entry.path)
     try:
         path.rmdir()
