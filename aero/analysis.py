@@ -86,8 +86,9 @@ def validate_modes(modes) -> int:
     import numbers
 
     if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
-        shown = repr(modes) if isinstance(modes, str) else str(modes)  # a plain number, never a numpy repr
-        raise FlutterInputError(f"modes must be a whole number 1 .. {MAX_MODES}, got {shown}")
+        from modal._validate import show
+
+        raise FlutterInputError(f"modes must be a whole number 1 .. {MAX_MODES}, got {show(modes)}")
     if not 1 <= modes <= MAX_MODES:
         raise FlutterInputError(f"modes = {int(modes)}: a flutter analysis takes 1 .. {MAX_MODES} modes (the p-k "
                                 "diagram costs O(n^4))")

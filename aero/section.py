@@ -13,15 +13,12 @@ from numbers import Real
 
 import numpy as np
 
+from modal._validate import show as _shown  # the one formatter of user values in messages (no numpy reprs)
+
 from .atmosphere import isa
 from .errors import SectionError
 
 __all__ = ["Section"]
-
-
-def _shown(value):
-    """``value`` for a message: numpy scalars as the Python number they hold (``7.0``, not ``np.float64(7.0)``)."""
-    return repr(value.item() if isinstance(value, np.generic) else value)
 
 
 def _number(value, name, unit):
