@@ -40,19 +40,12 @@ def pk_point(model, speed: float, k0: float, vector, tol: float = 1e-13, max_ite
 
     k = max(float(k0), 0.0)
     k1, p, vec, m = step(k)
-    prev = None  # (k, residual) for the secant
+    k_prev = r_prev = math.nan  # the previous step, for the secant
     for _ in range(max_iter):
         r = k1 - k
-        if abs(r) <= tol * max(k1, 1e-300) or (k1 == 0.0 and k == 0.0):
+        if _converged(k, k1, tol):
             return p, vec, k1, m
-        if prev is not None and r != prev[1]:
-            k_next = k - r * (k - prev[0]) / (r - prev[1])  # secant on the residual k_new(k) - k
-            if not (k_next >= 0.0 and abs(k_next - k) <= 2.0 * abs(r) + 1e-300):
-                k_next = k1  # reject a wild secant step, take the fixed-point step
-        else:
-            k_next = k1
-        prev = (k, r)
-        k = k_next
+        k, k_prev, r_prev = float(_next_k(k, r, k_prev, r_prev, k1)), k, r
         k1, p, vec, m = step(k)
     # fallback: under-relaxed fixed point (a heavily damped branch at low k can make the plain and the
     # secant iterations cycle)
@@ -60,10 +53,25 @@ def pk_point(model, speed: float, k0: float, vector, tol: float = 1e-13, max_ite
         k = max(float(k0), 0.0)
         for _ in range(20 * max_iter):
             k1, p, vec, m = step(k)
-            if abs(k1 - k) <= tol * max(k1, 1e-300) or (k1 == 0.0 and k == 0.0):
+            if _converged(k, k1, tol):
                 return p, vec, k1, m
             k = (1.0 - relax) * k + relax * k1
     raise FlutterError(f"p-k iteration did not converge at V = {float(speed)!r} m/s (k = {float(k)!r})")
+
+
+def _converged(k, k1, tol):
+    """The fixed point ``k = k_new(k)`` reached: ``|k_new - k| <= tol k_new``, or both zero (arrays or floats)."""
+    return (np.abs(k1 - k) <= tol * np.maximum(k1, 1e-300)) | ((k1 == 0) & (k == 0))
+
+
+def _next_k(k, r, k_prev, r_prev, k1):
+    """The next reduced frequency of the p-k iteration: the secant step on the residual ``r = k_new(k) - k``
+    where it is safe (a previous step, ``r`` changed, the step non-negative and at most twice the fixed-point
+    step), else the fixed-point step ``k1`` (arrays or floats; ``k_prev`` NaN for no previous step)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sec = k - r * (k - k_prev) / (r - r_prev)
+    ok = np.isfinite(sec) & (r != r_prev) & (sec >= 0.0) & (np.abs(sec - k) <= 2.0 * np.abs(r) + 1e-300)
+    return np.where(ok, sec, k1)
 
 
 def pk_roots(model, speed: float, tol: float = 1e-13, max_iter: int = 60):
@@ -95,15 +103,10 @@ def pk_roots(model, speed: float, tol: float = 1e-13, max_iter: int = 60):
         pick = roots[np.arange(todo.size), np.argmax(share, axis=1)]
         k1 = np.maximum(pick.imag * b / speed, 0.0)
         r = k1 - kt
-        done = (np.abs(r) <= tol * np.maximum(k1, 1e-300)) | ((k1 == 0) & (kt == 0))
+        done = _converged(kt, k1, tol)
         p[todo[done]] = pick[done]
-        # secant on the residual k_new(k) - k where it is safe (as pk_point), else the fixed-point step
-        kp, rp = k_prev[todo], r_prev[todo]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            sec = kt - r * (kt - kp) / (r - rp)
-        ok = np.isfinite(sec) & (r != rp) & (sec >= 0.0) & (np.abs(sec - kt) <= 2.0 * np.abs(r) + 1e-300)
+        k[todo] = _next_k(kt, r, k_prev[todo], r_prev[todo], k1)
         k_prev[todo], r_prev[todo] = kt, r
-        k[todo] = np.where(ok, sec, k1)
         todo = todo[~done]
         if not todo.size:
             return p
