@@ -22,17 +22,6 @@ from aero.errors import AeroError
 from .errors import PipelineError
 
 
-class _LazyNumpy:
-    """``np``, imported on first use (see the module docstring)."""
-
-    def __getattr__(self, name):
-        import numpy
-
-        return getattr(numpy, name)
-
-
-np = _LazyNumpy()
-
 __all__ = ["main", "summary", "modes_table"]
 
 log = logging.getLogger("aeromodal")
@@ -332,6 +321,8 @@ def _sweep(args) -> int:
 
     from ._io import check_directory
     from .store import file_sha256
+    import numpy as np
+
     from .study import load_study
     from .sweep import STATUS, STATUSES, load_sweep, run_sweep
 
