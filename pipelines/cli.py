@@ -19,7 +19,7 @@ from pathlib import Path
 
 from aero.errors import AeroError
 
-from .errors import PipelineError
+from .errors import PipelineError, one_line
 
 
 __all__ = ["main", "summary", "modes_table"]
@@ -521,10 +521,6 @@ def _raise_terminated(signum, frame):
     raise Terminated()
 
 
-def _one_line(exc) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
-
-
 def _check_limits(args) -> str | None:
     """A message if a count option is out of range (before any work), else None."""
     if args.command == "modes":
@@ -640,15 +636,15 @@ def main(argv=None) -> int:
         if isinstance(exc, _caught()):
             status = getattr(exc, "exit_status", EXIT_USAGE)
             if status in (EXIT_SIGINT, EXIT_SIGTERM):  # an interrupted sweep: its checkpoint is kept
-                return _interrupted(argv, _one_line(exc), status)
-            print(f"aeromodal: error: {_one_line(exc)}", file=sys.stderr)
+                return _interrupted(argv, one_line(exc), status)
+            print(f"aeromodal: error: {one_line(exc)}", file=sys.stderr)
             return EXIT_USAGE
         log.debug("internal error", exc_info=True)
         if verbose:
             import traceback
 
             traceback.print_exc(file=sys.stderr)
-        print(f"aeromodal: internal error: {type(exc).__name__}: {_one_line(exc)} "
+        print(f"aeromodal: internal error: {type(exc).__name__}: {one_line(exc)} "
               f"(this is a bug; run with -v for the traceback)", file=sys.stderr)
         return EXIT_SOFTWARE
     finally:

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-__all__ = ["PipelineError", "StudyError", "OutputError"]
+__all__ = ["PipelineError", "StudyError", "OutputError", "one_line"]
+
+
+def one_line(text) -> str:
+    """``text`` (an exception or a string) as one line: its whitespace runs folded to single spaces; an exception
+    with no message is shown by its class name."""
+    folded = " ".join(str(text).split())
+    return folded or (type(text).__name__ if isinstance(text, BaseException) else "")
 
 
 class PipelineError(ValueError):

@@ -40,7 +40,7 @@ import numpy as np
 
 from aero.flutter import STATUSES as FLUTTER_STATUSES
 
-from .errors import OutputError, PipelineError, StudyError
+from .errors import OutputError, PipelineError, StudyError, one_line
 from .study import SCHEMA, _suggest, limits_of
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
@@ -330,7 +330,7 @@ def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=N
             a = analyse(beam, section, curves=False, **options)
         except (ModalError, AeroError) as exc:
             out["status"][i] = STATUS["failed"]
-            reasons.append(_one_line(f"{type(exc).__name__}: {exc}"))
+            reasons.append(one_line(f"{type(exc).__name__}: {exc}"))
             continue
         r = a.result
         vdiv = a.divergence_speed
@@ -341,12 +341,8 @@ def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=N
             out["reduced_frequency"][i] = r.reduced_frequency
             reasons.append("")
         else:
-            reasons.append(_one_line(r.message))
+            reasons.append(one_line(r.message))
     return out, reasons
-
-
-def _one_line(text) -> str:
-    return " ".join(str(text).split())
 
 
 # ------------------------------------------------------------------------------------------------- running
@@ -695,7 +691,7 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
         term = isinstance(exc, _Terminated)
         raise stopped("interrupted" + (" (SIGTERM)" if term else ""), 143 if term else 130) from None
     except lost as exc:
-        raise stopped(f"stopped ({type(exc).__name__}: {_one_line(exc)})") from None
+        raise stopped(f"stopped ({type(exc).__name__}: {one_line(exc)})") from None
     except _ConnectFailed:
         if not finished:  # nothing to resume: leave no checkpoint that would refuse the next run
             ck.remove()
@@ -950,7 +946,7 @@ def _execute_dask(tasks, handle, workers, scheduler, dask_local):
 
             timeout = dask.config.get("distributed.comm.timeouts.connect", "?")
             raise _ConnectFailed(f"cannot connect to the Dask scheduler {scheduler!r}: tried for {timeout} "
-                                 f"(distributed.comm.timeouts.connect) and got {_one_line(exc)}; check that the "
+                                 f"(distributed.comm.timeouts.connect) and got {one_line(exc)}; check that the "
                                  "scheduler runs at that address (--scheduler)") from None
         futures = [client.submit(_chunk_task, *t, pure=False) for t in tasks]
         try:
@@ -1094,7 +1090,7 @@ def load_sweep(path) -> SweepResults:
     except (OSError, KeyError, ValueError, TypeError) as exc:
         if isinstance(exc, ResultsFileError):
             raise
-        raise ResultsFileError(f"{str(path)!r} is not a readable sweep file: {_one_line(exc)}") from None
+        raise ResultsFileError(f"{str(path)!r} is not a readable sweep file: {one_line(exc)}") from None
 
 
 def _text(v) -> str:

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ..errors import one_line
 from .table import ModeTable
 
 __all__ = ["write_csv", "FREQUENCY_COLUMNS", "SHAPE_COLUMNS", "comment_line"]
@@ -39,10 +40,6 @@ FRAME = ("frame x aft along the chord, y along the span (root to tip), z up; sta
          "R2 = Psi (twist, nose-up positive about +y) [rad]")
 
 
-def _one_line(text) -> str:
-    return " ".join(str(text).split())
-
-
 def comment_line(table: ModeTable, what: str) -> str:
     """The first line of every CSV file: ``# aeromodal <what>, study '<name>': <frame>; mass-normalised ...``.
 
@@ -53,7 +50,7 @@ def comment_line(table: ModeTable, what: str) -> str:
     what : str
         What the file holds ("natural frequencies", "mode shapes", ...).
     """
-    return (f"# aeromodal {what}, study {_one_line(table.study_name)!r}: {FRAME}; "
+    return (f"# aeromodal {what}, study {one_line(table.study_name)!r}: {FRAME}; "
             "mass-normalised modes (generalised mass 1)")
 
 
@@ -84,7 +81,7 @@ def write_csv(table: ModeTable, modes_path, frequencies_path) -> None:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(FREQUENCY_COLUMNS)
         for i, om in enumerate(omega):
-            w.writerow([str(i + 1), _one_line(labels[i]), _num(om), _num(om / (2.0 * math.pi)), _num(gm[i]),
+            w.writerow([str(i + 1), one_line(labels[i]), _num(om), _num(om / (2.0 * math.pi)), _num(gm[i]),
                         _num(gk[i])])
     y = np.asarray(table.y, dtype=float)
     T3, R1, R2 = (np.asarray(a, dtype=float) for a in (table.T3, table.R1, table.R2))
