@@ -664,9 +664,10 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
         ck = _Checkpoint.create(part, header)
     chunk = ck.chunk
     finished = ck.finished(spec.cases)
-    modes = study.get("flutter", "modes")
-    method = study.get("flutter", "method")
-    vmin, vmax = study.get("flutter", "speed_min"), study.get("flutter", "speed_max")
+    from .run import chain_options
+
+    opts = chain_options(study)  # the study's [flutter] options, read where aeromodal flutter reads them
+    modes, method, vmin, vmax = opts["modes"], opts["method"], opts["speed_min"], opts["speed_max"]
     todo = [i for i in range(0, spec.cases, chunk) if i not in finished]
     bar = _Progress(spec.cases, sum(len(r) for _, r in finished.values()), sys.stderr,
                     sys.stderr.isatty() if progress is None else progress)
