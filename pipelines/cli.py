@@ -80,6 +80,15 @@ def _check_figure_format(path) -> None:
     if fmt not in known:
         raise OutputError(f"cannot write the figure {str(path)!r}: unknown format {fmt!r}; use one of "
                           f"{', '.join(sorted(known))}")
+    if fmt == "pgf":  # matplotlib's pgf backend runs a TeX program, which it finds only when drawing
+        import shutil
+
+        import matplotlib
+
+        tex = matplotlib.rcParams["pgf.texsystem"]
+        if shutil.which(tex) is None:
+            raise OutputError(f"cannot write the figure {str(path)!r}: the pgf format needs the TeX program "
+                              f"{tex!r} on PATH, and there is none; use pdf or svg for a vector figure")
 
 
 def _study_files(study) -> list:
@@ -108,7 +117,8 @@ def modes_table(name: str, basis) -> str:
             f"{i:>4}  {w:>16.9f}  {w / (2 * math.pi):>12.6f}  {100 * share:>7.1f}%  {100 * (1 - share):>7.1f}%  {label}"
         )
     lines.append(
-        f"certified: Wittrick-Williams count J({s.upper:.6g} rad/s) = {s.count} natural frequencies below "
+        f"certified: Wittrick-Williams count J({s.upper:.6g} rad/s) = {s.count} natural "
+        f"frequenc{'ies' if s.count != 1 else 'y'} below "
         f"({s.elements} exact elements); every interval between consecutive frequencies holds exactly one"
     )
     return "\n".join(lines)
@@ -247,7 +257,7 @@ def _run(args) -> int:
         if figures_dir:
             t0 = time.perf_counter()
             formats = tuple(study.get("output", "formats", ["png"]))
-            paths = _staged_figures(results, figures_dir, formats)
+            paths = _result_figures(results, figures_dir, formats)
             times["figures"] = time.perf_counter() - t0
             log.info("%d figures written to %s", len(paths), figures_dir)
     print(summary(results, times))
@@ -258,15 +268,15 @@ def _run(args) -> int:
     return 0
 
 
-def _staged_figures(results, directory, formats) -> list:
-    """Every figure of ``results``, drawn into a staging folder beside ``directory`` and then moved into it (each
-    file by an atomic rename), so an interrupted drawing leaves ``directory`` as it was; returns the paths."""
+def _staged_figures(directory, draw) -> list:
+    """The figures ``draw(staging)`` writes (it returns their paths), drawn into a staging folder beside
+    ``directory`` and then moved into it (each file by an atomic rename), so an interrupted or failed drawing
+    leaves ``directory`` as it was; returns the paths in ``directory``."""
     import os
     import shutil
     import tempfile
 
     from ._io import remove_stale_staging, temporary_prefix
-    from .figures import figures_from_results
 
     target = Path(directory)
     parent = target.parent if str(target.parent) else Path(".")
@@ -274,7 +284,7 @@ def _staged_figures(results, directory, formats) -> list:
     remove_stale_staging(target)  # left by a run that was killed while drawing
     staging = Path(tempfile.mkdtemp(prefix=temporary_prefix(target), suffix=".part", dir=parent))
     try:
-        drawn = figures_from_results(results, staging, formats=formats)
+        drawn = draw(staging)
         target.mkdir(parents=True, exist_ok=True)
         out = []
         for p in drawn:
@@ -285,6 +295,44 @@ def _staged_figures(results, directory, formats) -> list:
         shutil.rmtree(staging, ignore_errors=True)
 
 
+def _result_figures(results, directory, formats) -> list:
+    """Every figure of a result file's :class:`~pipelines.results.Results`, staged (:func:`_staged_figures`)."""
+    from .figures import figures_from_results
+
+    return _staged_figures(directory, lambda staging: figures_from_results(results, staging, formats=formats))
+
+
+def _sweep_file_figures(path, directory, title=None) -> list:
+    """Every figure of the sweep file ``path`` (:func:`pipelines.figures.sweep_figures`, png), staged
+    (:func:`_staged_figures`); the title is ``title``, else the study's name stored in the file."""
+    from .figures import save, sweep_figures
+    from .sweep import load_sweep
+
+    sweep = load_sweep(path)
+    if title is None:
+        title = _stored_study_name(sweep.study_text, path)
+
+    def draw(staging):
+        out = []
+        for name, fig in sweep_figures(sweep, title=title).items():
+            save(fig, staging / f"{name}.png")
+            out.append(staging / f"{name}.png")
+        return out
+
+    return _staged_figures(directory, draw)
+
+
+def _stored_study_name(text: str, path) -> str:
+    """``[study] name`` of a study stored verbatim in a result file, else the result file's stem."""
+    import tomllib
+
+    try:
+        name = tomllib.loads(text).get("study", {}).get("name")
+    except (tomllib.TOMLDecodeError, AttributeError):
+        name = None
+    return name if isinstance(name, str) and name else Path(path).stem
+
+
 def summary(results, times=None) -> str:
     """The short summary table of a result (``aeromodal run`` and ``aeromodal show``)."""
     m = results.modes
@@ -292,7 +340,8 @@ def summary(results, times=None) -> str:
              f"{'mode':>4}  {'omega [rad/s]':>16}  {'f [Hz]':>12}  {'bending':>8}  name"]
     for i, (w, sh, lab) in enumerate(zip(m.omega, m.bending_share, m.labels), 1):
         lines.append(f"{i:>4}  {w:>16.9f}  {w / (2 * math.pi):>12.6f}  {100 * sh:>7.1f}%  {lab}")
-    lines.append(f"certified: {m.count_below} natural frequencies below {m.certified_upper:.6g} rad/s")
+    lines.append(f"certified: {m.count_below} natural frequenc{'ies' if m.count_below != 1 else 'y'} below "
+                 f"{m.certified_upper:.6g} rad/s")
     fl = results.flutter
     if fl is not None:
         aero = getattr(results, "aerodynamics", None)
@@ -452,9 +501,13 @@ def _plot(args) -> int:
     from ._io import check_directory
     from .results import load
 
-    results = load(args.results)
-    check_directory(args.figures)
-    paths = _staged_figures(results, args.figures, ("png",))  # all or nothing, as in run
+    if _is_sweep_file(args.results):
+        check_directory(args.figures)
+        paths = _sweep_file_figures(args.results, args.figures)
+    else:
+        results = load(args.results)
+        check_directory(args.figures)
+        paths = _result_figures(results, args.figures, ("png",))  # all or nothing, as in run
     for p in paths:
         print(p)
     return 0
@@ -507,11 +560,7 @@ def _sweep(args) -> int:
         print("\n".join(report.lines()))
         disagree = len(report.disagreements)
     if args.figures:
-        from .figures import save, sweep_figures
-
-        Path(args.figures).mkdir(parents=True, exist_ok=True)
-        for name, fig in sweep_figures(load_sweep(args.output), title=study.name).items():
-            save(fig, Path(args.figures) / f"{name}.png")
+        _sweep_file_figures(args.output, args.figures, title=study.name)
     print(f"results: {args.output}  sha256 {file_sha256(args.output)}")
     return 1 if disagree else 0
 
@@ -637,7 +686,7 @@ def _parser() -> argparse.ArgumentParser:
     sh = sub.add_parser("show", parents=[common], help="print the summary of a result file")
     sh.add_argument("results", help="result file (HDF5)")
     sh.set_defaults(func=_show)
-    pl = sub.add_parser("plot", parents=[common], help="regenerate every figure from a result file alone")
+    pl = sub.add_parser("plot", parents=[common], help="regenerate every figure from a result file or a sweep file alone")
     pl.add_argument("results", help="result file (HDF5)")
     pl.add_argument("--figures", required=True, metavar="DIR", help="directory for the figures")
     pl.set_defaults(func=_plot)
