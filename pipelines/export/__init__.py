@@ -125,7 +125,7 @@ def _export_points(res, path, points, elastic_axis_x, force):
 
     if points is None:
         raise ExportError("--format points needs --points FILE (a CSV of x, y [m])")
-    x, y = read_points(points)
+    x, y = read_points(points, span=float(res.span))
     x_ea = elastic_axis_at(res, y) if elastic_axis_x is None else float(elastic_axis_x)
     table = mode_table(res, y)
     with atomic_path(path, force) as tmp:

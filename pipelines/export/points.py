@@ -54,19 +54,22 @@ def elastic_axis_x(semi_chord, elastic_axis) -> float:
     return b * (1.0 + a)
 
 
-def read_points(path):
+def read_points(path, span=None):
     """Read a points file (see the module docstring); returns ``(x, y)`` arrays [m] in file order.
 
     Parameters
     ----------
     path : path-like
         CSV with header ``x,y`` (metres).
+    span : float, optional
+        The wing's span [m]: a point whose ``y`` lies outside ``0 <= y <= span`` is refused, naming its line.
 
     Raises
     ------
     ExportError
         One line naming the file (and the line) for an unreadable or empty file, a header without ``x`` or
-        ``y``, a unit other than metres, a row with too few fields, or a value that is not a finite number.
+        ``y``, a unit other than metres, a row with too few fields, a value that is not a finite number, or
+        (with ``span``) a point off the span.
     """
     p = Path(path)
     try:
@@ -117,6 +120,9 @@ def read_points(path):
             if not math.isfinite(v):
                 raise ExportError(f"{p}: line {lineno}: {key} = {raw!r} is not a finite number of metres")
             vals.append(v)
+        if span is not None and not 0.0 <= vals[1] <= span:
+            raise ExportError(f"{p}: line {lineno}: y = {fields[cols['y']].strip()} m is off the span; a point lies "
+                              f"from the root (y = 0) to the tip (y = {float(span)!r} m)")
         x.append(vals[0])
         y.append(vals[1])
     if not x:
