@@ -128,7 +128,7 @@ def test_studies_unknown_name_suggests_the_closest(tmp_path):
     rc, out, err = cli("studies", "golnd_1945", "-o", tmp_path / "x.toml")
     one_line_error(rc, err, "'golnd_1945' is not a bundled study", "did you mean 'goland_1945'?")
     assert not (tmp_path / "x.toml").exists()
-    with pytest.raises(StudyError, match="bundled: goland, goland_1945"):
+    with pytest.raises(StudyError, match="bundled: goland, goland_dlm, goland_1945"):
         catalog.find("zzzz")
 
 
