@@ -246,7 +246,8 @@ def test_flutter_speed_settles_as_the_table_is_refined():
 def test_aic_matrices_travel_to_another_process_through_the_disk_cache(tmp_path, monkeypatch):
     """aero.dlm.aic's on-disk cache: another process (a sweep's worker, the next run) loads the matrices this one
     built instead of building them; what it loads is what was built, bit for bit. A torn file is rebuilt, a cache
-    that cannot be written is skipped, and AEROMODAL_CACHE_DIR=off turns the disk off."""
+    that cannot be written is skipped, and AEROMODAL_CACHE_DIR=off turns the disk off. (Every kind of damaged
+    file, and the warnings: tests/test_dlm_cache_integrity.py.)"""
     import pickle
     import subprocess
     import sys
@@ -259,7 +260,7 @@ def test_aic_matrices_travel_to_another_process_through_the_disk_cache(tmp_path,
     dlm.clear_cache()
     built = [dlm.half_wing_aic(grid, 0.3, k) for k in ks]
     assert dlm.cache_info()["built"] == 3
-    files = sorted((tmp_path / "cache" / "aic").glob("*.npy"))
+    files = sorted((tmp_path / "cache" / "aic").glob("*.aic"))
     assert len(files) == 3 and not list((tmp_path / "cache" / "aic").glob("*.tmp"))
     code = ("import sys, pickle, numpy as np\n"
             "from aero import dlm\n"
@@ -277,14 +278,14 @@ def test_aic_matrices_travel_to_another_process_through_the_disk_cache(tmp_path,
     files[0].write_bytes(files[0].read_bytes()[:50])
     dlm.clear_cache()
     again = [dlm.half_wing_aic(grid, 0.3, k) for k in ks]
-    assert dlm.cache_info()["built"] == 1 and dlm.cache_info()["loaded"] == 2
+    assert dlm.cache_info()["built"] == 1 and dlm.cache_info()["loaded"] == 2 and dlm.cache_info()["rejected"] == 1
     assert all(np.array_equal(a, b) for a, b in zip(again, built))
     # off: nothing read or written
     monkeypatch.setenv(dlm.CACHE_ENV, "off")
     assert dlm.cache_directory() is None
     dlm.clear_cache()
     dlm.half_wing_aic(grid, 0.3, 0.7)
-    assert dlm.cache_info()["built"] == 1 and len(list((tmp_path / "cache" / "aic").glob("*.npy"))) == 3
+    assert dlm.cache_info()["built"] == 1 and len(list((tmp_path / "cache" / "aic").glob("*.aic"))) == 3
     # a directory that cannot be made: the analysis goes on (the cache is an optimisation)
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")

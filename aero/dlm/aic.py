@@ -18,19 +18,29 @@ structures or speeds that keeps the grid, Mach and reduced frequencies builds ea
 
 On disk. Each matrix is also kept in a cache directory (:func:`cache_directory`: ``$AEROMODAL_CACHE_DIR/aic``,
 else ``$XDG_CACHE_HOME/aeromodal/aic``, else ``~/.cache/aeromodal/aic``; ``AEROMODAL_CACHE_DIR=off`` turns it
-off), one ``.npy`` file per matrix named by the SHA-256 of its key (the grid digest, the Mach number and ``k_r``
-as exact reprs, the kernel and panelaero's version), written through a temporary file and a rename. So the
-worker processes of a sweep, and the next run of the same study, load the matrices instead of building them
-(an AIC table of the default grid takes about 25 s to build). The files are exactly the computed arrays; one
-that cannot be read (torn, foreign) is ignored and rebuilt, and a cache that cannot be written is skipped with
-a log line: the cache never changes a result or stops an analysis. Delete the directory to reclaim the space
-(about 0.6 MB per matrix of a 192-box grid).
+off), so the worker processes of a sweep, and the next run of the same study, load the matrices instead of
+building them (an AIC table of the default grid takes about 25 s to build). One ``.aic`` file per matrix, named
+by the SHA-256 of its key: the cache's format tag (:data:`DISK_FORMAT`), the kernel and panelaero's version, the
+grid digest, and the Mach number and ``k_r`` as exact reprs. A file is one line of JSON, the header, with that
+key field by field, the shape ``[n, n]``, the dtype ``"<c16"`` and the SHA-256 of the data, followed by the data:
+the ``16 n^2`` bytes of ``Q_half`` exactly as computed, little-endian complex128 in C order
+(``np.frombuffer(data, "<c16").reshape(n, n)``). It is written to a temporary file in the same directory and
+renamed, so a reader sees a whole file or none. On every read the header's key must equal the key looked up, the
+shape and dtype must be those of the grid's matrix, the data must be exactly ``16 n^2`` bytes, and their SHA-256
+must equal the header's. A file that fails any check (torn, damaged, another key's matrix, random bytes, a file
+of another program) is never used: the matrix is built again, the file is replaced by the new one, and one
+WARNING names the file and what was wrong with it. Files of an older format carry another tag in their key, so
+they have other names and are never read. A directory that cannot be written is skipped with one WARNING per
+process naming the directory, the reason and the remedy. So the cache never changes a result or stops an
+analysis. Delete the directory to reclaim the space (about 0.6 MB per matrix of a 192-box grid, and the files
+of older formats).
 """
 
 from __future__ import annotations
 
 import copy
 import hashlib
+import json
 import logging
 import math
 import os
@@ -42,17 +52,24 @@ import numpy as np
 from ..errors import AeroInputError
 from ._panelaero import panelaero
 
-__all__ = ["half_wing_aic", "check_mach", "clear_cache", "cache_info", "cache_directory", "CACHE_SIZE", "CACHE_ENV"]
+__all__ = ["half_wing_aic", "check_mach", "clear_cache", "cache_info", "cache_directory", "CACHE_SIZE", "CACHE_ENV",
+           "DISK_FORMAT"]
 
 #: the most half-wing AIC matrices kept in the process (oldest dropped first)
 CACHE_SIZE = 256
 
 _cache: "OrderedDict[tuple, np.ndarray]" = OrderedDict()
 _steady: "OrderedDict[tuple, np.ndarray]" = OrderedDict()
-_stats = {"built": 0, "reused": 0, "loaded": 0}
+_stats = {"built": 0, "reused": 0, "loaded": 0, "rejected": 0}
 #: the environment variable naming the directory of the on-disk cache (module docstring); ``off`` disables it
 CACHE_ENV = "AEROMODAL_CACHE_DIR"
 _DISABLED = ("", "off", "0", "none", "false", "no")
+#: the on-disk cache's format tag, the first field of every key: files of another format are never read
+DISK_FORMAT = "aeromodal half-wing AIC 2"
+#: the longest header line a cache file may have [bytes]
+_HEADER_LIMIT = 4096
+#: the directories of the on-disk cache already reported as not writable in this process (one warning each)
+_unwritable: set = set()
 log = logging.getLogger(__name__)
 
 
@@ -71,12 +88,14 @@ def clear_cache() -> None:
     cache (:func:`cache_directory`) is left as it is."""
     _cache.clear()
     _steady.clear()
-    _stats.update(built=0, reused=0, loaded=0)
+    _stats.update(built=0, reused=0, loaded=0, rejected=0)
 
 
 def cache_info() -> dict:
-    """``{"built": .., "reused": .., "loaded": .., "size": ..}``: unsteady AIC matrices computed, served from this
-    process's cache, and read from the on-disk cache; the number held in this process."""
+    """``{"built": .., "reused": .., "loaded": .., "rejected": .., "size": ..}``: unsteady AIC matrices computed
+    (including those built again for a rejected file), served from this process's cache, read from the on-disk
+    cache, and on-disk files that failed their checks (module docstring) and were not used; the number held in
+    this process."""
     return {**_stats, "size": len(_cache)}
 
 
@@ -101,39 +120,78 @@ def _kernel_version() -> str:
         return "panelaero (unknown version)"
 
 
-def _disk_path(key) -> Path | None:
+def _disk_entry(key):
+    """``(path, fields)`` of the on-disk entry of ``key`` (module docstring): its file, and its key field by field,
+    all strings (the numbers as exact reprs); ``(None, None)`` when the on-disk cache is off."""
     directory = cache_directory()
     if directory is None:
-        return None
-    text = "\n".join(["aeromodal half-wing AIC 1", _kernel_version(), key[0], repr(key[1]), repr(key[2])])
-    return directory / (hashlib.sha256(text.encode()).hexdigest() + ".npy")
+        return None, None
+    fields = {"format": DISK_FORMAT, "kernel": _kernel_version(), "grid": key[0], "mach": repr(key[1]),
+              "k_r": repr(key[2])}
+    text = "\n".join(fields[name] for name in ("format", "kernel", "grid", "mach", "k_r"))
+    return directory / (hashlib.sha256(text.encode()).hexdigest() + ".aic"), fields
 
 
-def _disk_load(path, n):
+def _disk_read(path, fields, n):
+    """``(Q_half, None)`` from the file at ``path`` if it passes every check of the module docstring, ``(None,
+    None)`` if there is no file, else ``(None, what was wrong)``."""
+    size = 16 * n * n
     try:
-        q = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError):  # absent, torn or foreign: built again
-        return None
-    if q.shape != (n, n) or q.dtype != np.complex128:
-        return None
-    return q
+        with open(path, "rb") as f:
+            blob = f.read(_HEADER_LIMIT + size + 1)
+    except (FileNotFoundError, NotADirectoryError):  # no such file, or no such directory
+        return None, None
+    except OSError as exc:
+        return None, f"cannot be read ({type(exc).__name__}: {exc})"
+    end = blob.find(b"\n", 0, _HEADER_LIMIT)
+    if end < 0:
+        return None, f"has no header line in its first {_HEADER_LIMIT} bytes (not a file of this cache)"
+    try:
+        header = json.loads(blob[:end].decode("utf-8"))
+    except ValueError:  # JSONDecodeError and UnicodeDecodeError both are
+        header = None
+    if not isinstance(header, dict):
+        return None, "has a header that is not this cache's JSON object (not a file of this cache)"
+    other = [name for name in fields if header.get(name) != fields[name]]
+    if other:
+        return None, ("holds the entry of another key (" + ", ".join(f"{name} {header.get(name)!r} where "
+                                                                      f"{fields[name]!r} is looked up"
+                                                                      for name in other) + ")")
+    if header.get("shape") != [n, n] or header.get("dtype") != "<c16":
+        return None, (f"holds shape {header.get('shape')!r} and dtype {header.get('dtype')!r} where [{n}, {n}] "
+                      f"and '<c16' are expected")
+    data = memoryview(blob)[end + 1:]
+    if len(data) != size:
+        held = "more than" if len(blob) > _HEADER_LIMIT + size else str(len(data))
+        return None, f"holds {held} bytes of data where 16 n^2 = {size} are expected (torn or overwritten)"
+    if hashlib.sha256(data).hexdigest() != header.get("sha256"):
+        return None, "holds data whose SHA-256 is not the one in its header (damaged)"
+    return np.frombuffer(data, dtype="<c16").reshape(n, n).astype(np.complex128), None  # a copy, native order
 
 
-def _disk_store(path, q) -> None:
+def _disk_store(path, fields, q) -> None:
     import tempfile
 
+    data = np.ascontiguousarray(q, dtype="<c16").tobytes()
+    header = {**fields, "shape": list(q.shape), "dtype": "<c16", "sha256": hashlib.sha256(data).hexdigest()}
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=path.stem[:16] + ".", suffix=".tmp", dir=path.parent)
         try:
             with os.fdopen(fd, "wb") as f:
-                np.save(f, q, allow_pickle=False)
+                f.write(json.dumps(header, sort_keys=True).encode("utf-8") + b"\n")
+                f.write(data)
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
     except OSError as exc:  # read-only, full, not permitted: the cache is an optimisation, never a failure
-        log.info("AIC disk cache not written (%s: %s)", type(exc).__name__, exc)
+        directory = str(path.parent)
+        if directory not in _unwritable:
+            _unwritable.add(directory)
+            log.warning("the AIC disk cache %s cannot be written (%s: %s), so every run builds its AIC matrices "
+                        "again; set %s to a writable directory, or to off", directory, type(exc).__name__, exc,
+                        CACHE_ENV)
 
 
 def _remember(store, key, value):
@@ -175,14 +233,18 @@ def half_wing_aic(grid, mach: float, k_r: float) -> np.ndarray:
         _stats["reused"] += 1
         _cache.move_to_end(key)
         return hit
-    path = _disk_path(key)
+    path, fields = _disk_entry(key)
     if path is not None:
-        q = _disk_load(path, grid.n)
+        q, problem = _disk_read(path, fields, grid.n)
         if q is not None:
             q.setflags(write=False)
             _stats["loaded"] += 1
             _remember(_cache, key, q)
             return q
+        if problem is not None:
+            _stats["rejected"] += 1
+            log.warning("the AIC disk cache file %s %s; it is not used: the matrix is built again and the file "
+                        "replaced", path, problem)
     _, DLM = panelaero()
     Ajj = _steady_part(grid, mach)
     if k_r > 0.0:
@@ -196,6 +258,6 @@ def half_wing_aic(grid, mach: float, k_r: float) -> np.ndarray:
     _stats["built"] += 1
     _remember(_cache, key, half)
     if path is not None:
-        _disk_store(path, half)
+        _disk_store(path, fields, half)
     return half
 
