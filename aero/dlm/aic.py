@@ -29,11 +29,12 @@ renamed, so a reader sees a whole file or none. On every read the header's key m
 shape and dtype must be those of the grid's matrix, the data must be exactly ``16 n^2`` bytes, and their SHA-256
 must equal the header's. A file that fails any check (torn, damaged, another key's matrix, random bytes, a file
 of another program) is never used: the matrix is built again, the file is replaced by the new one, and one
-WARNING names the file and what was wrong with it. Files of an older format carry another tag in their key, so
-they have other names and are never read. A directory that cannot be written is skipped with one WARNING per
-process naming the directory, the reason and the remedy. So the cache never changes a result or stops an
-analysis. Delete the directory to reclaim the space (about 0.6 MB per matrix of a 192-box grid, and the files
-of older formats).
+WARNING names the file and what was wrong with it. (The checks are against accidents, not an attack: whoever
+can write the directory can write a matching header.) Files of an older format carry another tag in their key,
+so they have other names and are never read. A directory that cannot be written is skipped with one WARNING
+(once per directory in a process, however many matrices) naming the directory, the reason and the remedy. So
+the cache never changes a result or stops an analysis. Delete the directory to reclaim the space (about 0.6 MB
+per matrix of a 192-box grid, and the files of older formats).
 """
 
 from __future__ import annotations
