@@ -146,7 +146,7 @@ def _disk_read(path, fields, n):
         return None, f"cannot be read ({type(exc).__name__}: {exc})"
     end = blob.find(b"\n", 0, _HEADER_LIMIT)
     if end < 0:
-        return None, f"has no header line in its first {_HEADER_LIMIT} bytes (not a file of this cache)"
+        return None, f"has no whole header line in its first {_HEADER_LIMIT} bytes (torn, or not a file of this cache)"
     try:
         header = json.loads(blob[:end].decode("utf-8"))
     except ValueError:  # JSONDecodeError and UnicodeDecodeError both are
