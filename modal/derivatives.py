@@ -24,14 +24,16 @@ mass stations) are then an analytic function ``Phi(u, omega, theta)``; their tot
 (:meth:`ModalDerivatives.perturbed`). The mode signs are fixed at the nominal point (a sign is locally
 constant); the mass normalisation is recomputed in complex arithmetic, so it is differentiated too.
 
-Point-mass stations. A mass strictly inside a segment has its own node; its station moves that node (the two
-pieces beside it change length), an exact two-sided derivative. A mass on a segment boundary or at the tip
-shares the node with the boundary and moves with it when a segment length changes (a tip store stays at the
-tip); every other mass keeps its station when lengths change. The station of a tip mass can only move
-inboard: its derivative is the one-sided one, which to first order is the derivative for shortening the tip
-segment (the mass moving with the tip) plus that of joining a free stub ``(m d, x_alpha, I_alpha d)`` of the
-tip segment to the mass (:meth:`_Topology._directions`). The station derivative of a mass on an interior
-boundary, where the two one-sided derivatives differ, is not available (NaN).
+Point-mass stations (the convention of docs/conventions.md, "Point masses at segment ends", which the sweep's
+cases follow too). A mass strictly inside a segment has its own node; its station moves that node (the two
+pieces beside it change length), an exact two-sided derivative, and it keeps its station when segment lengths
+change. A mass at a segment end (:func:`modal.structure.segment_end`: a step or the tip) shares the node with
+that end and moves with it when a segment length changes (a tip store stays at the tip). The station of a tip
+mass can only move inboard: its derivative is the one-sided one, which to first order is the derivative for
+shortening the tip segment (the mass moving with the tip) plus that of joining a free stub ``(m d, x_alpha,
+I_alpha d)`` of the tip segment to the mass (:meth:`_Topology._directions`). The station derivative of a mass
+on an interior boundary, or of one of several masses at one station (moving it alone separates them), where
+the two one-sided derivatives differ, is not available (NaN).
 
 Parameters and their names: for a one-segment structure (a :class:`~modal.CantileverBeam`, or one segment
 with point masses) ``EI, GJ, m, I_alpha, x_alpha, L``; otherwise ``segments.<s>.<key>`` (s from 1, root first); point masses
@@ -44,7 +46,7 @@ from __future__ import annotations
 import numpy as np
 
 from .stiffness import _expm, dimensionless_element, end_matrices, first_order_system
-from .structure import MASS_PROPERTIES, PROPERTIES
+from .structure import END_TOLERANCE, MASS_PROPERTIES, PROPERTIES, segment_end
 
 __all__ = ["ModalDerivatives", "parameter_names", "STEP"]
 
@@ -93,45 +95,50 @@ class _Topology:
         # every piece end (after the root): a segment boundary (index j: the end of segment j) or a mass station
         self.cut_kind = []
         for y in pc.ends[1:]:
-            j = int(np.argmin(np.abs(bounds[1:] - y)))
-            if abs(bounds[1 + j] - y) <= 1e-12 * span:
+            j = segment_end(bounds, y)
+            if j is not None:
                 self.cut_kind.append(("boundary", j))
             else:
                 i = int(np.argmin([abs(p.y - y) for p in beam.masses]))
                 self.cut_kind.append(("mass", i))
-        # each mass: ("node", piece) when it owns a cut, ("tip" | "boundary", piece) on a boundary, None at the root
+        # each mass: ("node", piece) when it owns a cut, ("shared", piece) at the cut of another mass, ("tip" |
+        # "boundary", piece) on a boundary, None at the root
         self.mass_place = []
         for i, p in enumerate(beam.masses):
-            if p.y <= 1e-12 * span:
+            if p.y <= END_TOLERANCE * span:
                 self.mass_place.append(None)
                 continue
             k = int(np.argmin(np.abs(pc.ends[1:] - p.y)))
-            if self.cut_kind[k] == ("mass", i):
-                self.mass_place.append(("node", k))
+            kind, j = self.cut_kind[k]
+            if kind == "mass":
+                self.mass_place.append(("node" if j == i else "shared", k))
             else:
-                self.mass_place.append(("tip" if self.cut_kind[k][1] == self.S - 1 else "boundary", k))
+                self.mass_place.append(("tip" if j == self.S - 1 else "boundary", k))
+        # masses at one station: moving one of them alone separates them, and its two one-sided derivatives differ
+        places = [pl[1] for pl in self.mass_place if pl is not None]
+        self.coincident = [pl is not None and places.count(pl[1]) > 1 for pl in self.mass_place]
         self.n_theta = 6 * self.S + 4 * len(beam.masses)
         self.directions = self._directions()
 
     def _directions(self) -> np.ndarray:
         """``D`` (p, p): the derivative along parameter j is the directional derivative along ``D[:, j]``.
 
-        The identity, except for the station of a mass on a boundary (module docstring): at the tip, moving
-        the mass inboard by ``d`` is shortening the tip segment by ``d`` (the mass moving with the tip) and
-        adding a free stub of length ``d`` beyond it, which to first order is a point mass ``(m d, x_alpha,
-        I_alpha d)`` of the tip segment's properties joined to the tip mass; on an interior boundary the
-        station derivative is not available (NaN).
+        The identity, except for the station of a mass on a boundary or sharing its station with another mass
+        (module docstring): at the tip, moving the mass inboard by ``d`` is shortening the tip segment by ``d``
+        (the mass moving with the tip) and adding a free stub of length ``d`` beyond it, which to first order
+        is a point mass ``(m d, x_alpha, I_alpha d)`` of the tip segment's properties joined to the tip mass; on
+        an interior boundary, and for masses at one station, the station derivative is not available (NaN).
         """
         D = np.eye(self.n_theta)
         th = self.theta0()
         seg = self.beam.segments[-1]
         for i, place in enumerate(self.mass_place):
-            if place is None or place[0] == "node":
+            if place is None or (place[0] == "node" and not self.coincident[i]):
                 continue
             j = 6 * self.S + 4 * i
             col = np.zeros(self.n_theta)
             M, x = th[j + 1], th[j + 2]
-            if place[0] == "tip" and M > 0:
+            if place[0] == "tip" and M > 0 and not self.coincident[i]:
                 col[6 * (self.S - 1) + 5] = 1.0  # d/dL of the tip segment
                 col[j + 1] -= seg.m  # the stub's mass joins the tip mass ...
                 col[j + 2] -= seg.m * (seg.x_alpha - x) / M  # ... moving its c.g. ...
@@ -163,8 +170,8 @@ class _Topology:
         that boundary (module docstring)."""
         y, M, x, I = theta[6 * self.S + 4 * i: 6 * self.S + 4 * i + 4]
         place = self.mass_place[i]
-        if place is not None and place[0] != "node":
-            kind, j = self.cut_kind[place[1]]
+        if place is not None and place[0] in ("tip", "boundary"):
+            _, j = self.cut_kind[place[1]]
             y = y + (np.sum(theta[5:6 * (j + 1):6]) - np.sum(self.theta0()[5:6 * (j + 1):6]))
         return y, M, x, I
 

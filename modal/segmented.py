@@ -62,7 +62,7 @@ from .errors import BeamPropertyError, CertificationError, FrequencyRequestError
 from .frequencies import MAX_MODES, Spectrum, _check_points, _validate_request, validate_request_count
 from .stiffness import (MAX_ELEMENTS, _expm, chain_counts, chain_kernel, chain_refine, dimensionless_element,
                         element_length_bound, end_matrices, first_order_system, validate_frequencies)
-from .structure import PointMass, Quadrature, Segment, piece_ends, segment_of
+from .structure import PointMass, Quadrature, Segment, piece_ends, segment_end, segment_of
 
 __all__ = ["SegmentedBeam", "SegmentedBasis", "MAX_SEGMENTED_MODES"]
 
@@ -85,7 +85,8 @@ class SegmentedBeam:
         I_alpha [kg m], x_alpha [m], L [m]).
     masses : sequence of PointMass, optional
         Point masses (:class:`modal.structure.PointMass`: y [m] in ``[0, span]``, mass [kg], x [m],
-        I_alpha [kg m^2]). A mass at the root (``y = 0``) is clamped and does not move.
+        I_alpha [kg m^2]). A mass at the root (``y = 0``) is clamped and does not move; a mass at a segment end
+        moves with that end when a length changes (:meth:`with_segment`, the derivatives).
 
     Raises
     ------
@@ -131,10 +132,17 @@ class SegmentedBeam:
         return self._pieces.boundaries
 
     def with_segment(self, i: int, **changes) -> "SegmentedBeam":
-        """A copy with segment ``i`` (0-based) changed (validated again)."""
+        """A copy with segment ``i`` (0-based) changed (validated again). With a new length ``L`` the masses at
+        segment ends move with their ends (:class:`~modal.structure.PointMass`: a tip mass stays at the tip);
+        the other masses keep their stations."""
         segs = list(self.segments)
         segs[i] = segs[i].with_(**changes)
-        return SegmentedBeam(tuple(segs), self.masses)
+        masses = self.masses
+        if "L" in changes:
+            ends = [math.fsum(s.L for s in segs[:j + 1]) for j in range(len(segs))]
+            at = [segment_end(self.boundaries, p.y) for p in masses]
+            masses = tuple(p if j is None else p.with_(y=ends[j]) for p, j in zip(masses, at))
+        return SegmentedBeam(tuple(segs), masses)
 
     def with_mass(self, i: int, **changes) -> "SegmentedBeam":
         """A copy with point mass ``i`` (0-based) changed (validated again)."""

@@ -41,7 +41,8 @@ from ._validate import show, validate_finite
 from .beam import UniformProperties, validate_uniform
 from .errors import BeamPropertyError
 
-__all__ = ["Segment", "PointMass", "Quadrature", "ModalBasisProtocol", "StructureProtocol", "validate_point_mass"]
+__all__ = ["Segment", "PointMass", "Quadrature", "ModalBasisProtocol", "StructureProtocol", "validate_point_mass",
+           "segment_end", "END_TOLERANCE"]
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,10 @@ class PointMass:
     Parameters
     ----------
     y : float
-        Span station [m], ``0 <= y <= span`` (checked by the structure).
+        Span station [m], ``0 <= y <= span`` (checked by the structure). A mass at a segment end (the tip or a
+        step, within :data:`END_TOLERANCE` of the span: :func:`segment_end`) is attached to that end and moves
+        with it when segment lengths change; any other mass keeps its station (docs/conventions.md, "Point
+        masses at segment ends": the derivatives of :mod:`modal.derivatives` and every case of a sweep follow it).
     mass : float
         Mass [kg], >= 0.
     x : float
@@ -264,9 +268,30 @@ def piece_ends(segments, masses) -> np.ndarray:
     span = bounds[-1]
     stations = [p.y for p in masses if 0.0 < p.y < span]
     cuts = np.unique(np.concatenate([bounds, stations]))
-    # stations closer than 1e-12 span to a boundary are that boundary
-    keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * span])
+    # stations closer than END_TOLERANCE span to a boundary are that boundary
+    keep = np.concatenate([[True], np.diff(cuts) > END_TOLERANCE * span])
     return cuts[keep]
+
+
+#: a station within this fraction of the span of a segment end is at that end [-] (the tip, a step): its own piece
+#: end, and attached to that end when segment lengths change (:class:`PointMass`)
+END_TOLERANCE = 1e-12
+
+
+def segment_end(boundaries, y) -> int | None:
+    """The segment (0-based, root first) whose outboard end is at station ``y`` [m], within
+    :data:`END_TOLERANCE` of the span, or None (inside a segment, or at the root).
+
+    Parameters
+    ----------
+    boundaries : array_like, (S + 1,)
+        Segment ends [m], ``0`` to the span.
+    y : float
+        Span station [m].
+    """
+    ends = np.asarray(boundaries, dtype=float)[1:]
+    j = int(np.argmin(np.abs(ends - y)))
+    return j if abs(ends[j] - y) <= END_TOLERANCE * ends[-1] else None
 
 
 def segment_of(boundaries, y) -> int:
