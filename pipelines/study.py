@@ -6,9 +6,10 @@ A study file has the tables ``[study]``, ``[structure]``, ``[aerodynamics]``, ``
 The structure is either uniform, the six keys ``EI, GJ, m, I_alpha, x_alpha, L`` of ``[structure]``, or
 piecewise uniform, one ``[[structure.segments]]`` table per segment from root to tip (the same six keys, and
 optionally its own ``semi_chord`` and ``elastic_axis``, else those of ``[aerodynamics]``); never both. Either
-form may have point masses, one ``[[structure.masses]]`` table each (``y`` station [m], ``mass`` [kg], and
-optionally ``x``, c.g. aft of the elastic axis [m], and ``I_alpha``, pitch inertia about the elastic axis
-[kg m^2], both 0 unless given). The keys of these tables are in :data:`TABLE_ARRAYS`; errors name the table
+form may have point masses, one ``[[structure.masses]]`` table each (``y`` station [m] or a segment end,
+``"tip"`` or ``"segments.N.end"``, which the mass moves with when lengths change, docs/conventions.md;
+``mass`` [kg], and optionally ``x``, c.g. aft of the elastic axis [m], and ``I_alpha``, pitch inertia about
+the elastic axis [kg m^2], both 0 unless given). The keys of these tables are in :data:`TABLE_ARRAYS`; errors name the table
 by its index as the user counts them, from 1 (``[[structure.segments]] #2``). :attr:`Study.structure` is a
 :class:`modal.CantileverBeam` for the uniform form without masses, else a :class:`modal.SegmentedBeam`, built by
 :func:`build_structure` (which the sweep uses for every case). A top-level ``include = "file.toml"``
@@ -30,6 +31,7 @@ from __future__ import annotations
 import difflib
 import importlib.resources
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,10 +39,11 @@ from types import MappingProxyType
 
 from aero.solvers import METHODS
 from modal import BeamPropertyError, CantileverBeam
+from modal.structure import END_TOLERANCE
 
 from .errors import StudyError
 
-__all__ = ["Study", "load_study", "build_structure", "sweep_parameter", "sweep_parameters", "SCHEMA", "TABLE_ARRAYS", "UNIFORM_KEYS", "MAX_SEGMENTS",
+__all__ = ["Study", "load_study", "build_structure", "attached_masses", "sweep_parameter", "sweep_parameters", "SCHEMA", "TABLE_ARRAYS", "UNIFORM_KEYS", "MAX_SEGMENTS",
            "MAX_MASSES", "DATA_DIR", "SUBTABLES", "MAX_CHORDWISE", "MAX_SPANWISE", "MAX_BOXES"]
 
 #: The bundled data sets and studies: the package ``pipelines.data`` (``data/`` of the source tree, mapped by
@@ -60,6 +63,8 @@ class Key:
     choices: tuple = ()
     description: str = ""
     maximum: object = None  # None, or a function () -> (largest allowed value, where that limit is defined)
+    #: the words a float key also takes instead of a number, as written (``N``: a table number from 1)
+    words: tuple = ()
     #: plausibility limits ``(lo, hi)`` of a float, inclusive, in ``unit``, and why: far beyond them the solvers
     #: overflow or underflow double precision; inside them they give a result or a one-line domain error
     limits: tuple | None = None
@@ -183,8 +188,9 @@ TABLE_ARRAYS: dict[tuple, dict[str, Key]] = {
                             description="Theodorsen's a of the segment (default: [aerodynamics] elastic_axis)"),
     },
     ("structure", "masses"): {
-        "y": Key("float", "m", True, "nonnegative", description="span station, from the root", limits=_STATION[0],
-                 limits_why=_STATION[1]),
+        "y": Key("float", "m", True, "nonnegative", description="span station, from the root, or \"tip\" or "
+                 "\"segments.N.end\" (docs/conventions.md)", limits=_STATION[0], limits_why=_STATION[1],
+                 words=("tip", "segments.N.end")),
         "mass": Key("float", "kg", True, "nonnegative", description="mass", limits=_POINT_MASS[0],
                     limits_why=_POINT_MASS[1]),
         "x": Key("float", "m", False, None, description="centre of gravity aft of the elastic axis (default 0)",
@@ -341,8 +347,11 @@ def _check_value(fname: str, table: str, key: str, spec: Key, value, where: str 
         where = f"{fname}: [{table}] {key} = {value!r}"
     unit = f" [{spec.unit}]" if spec.unit != "-" else ""
     if spec.kind == "float":
+        if isinstance(value, str) and _is_word(spec, value):
+            return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise StudyError(f"{where}: expected a number{unit}")
+            words = "".join(f" or {w!r}" for w in spec.words)
+            raise StudyError(f"{where}: expected a number{unit}{words}")
         value = float(value)
         if not math.isfinite(value):
             raise StudyError(f"{where}: expected a finite number{unit}")
@@ -390,6 +399,11 @@ def _check_value(fname: str, table: str, key: str, spec: Key, value, where: str 
             if v not in spec.choices:
                 raise StudyError(f"{where}: must be one of {', '.join(map(repr, spec.choices))}")
     return value
+
+
+def _is_word(spec: Key, value: str) -> bool:
+    """Whether ``value`` is one of the words of ``spec`` (:attr:`Key.words`; ``N`` a table number from 1)."""
+    return any(re.fullmatch(re.escape(w).replace("N", "[1-9][0-9]*"), value) for w in spec.words)
 
 
 def _check_tables(fname: str, table: str, key: str, value) -> tuple:
@@ -484,7 +498,10 @@ def build_structure(structure) -> object:
         Either the six uniform keys (``EI`` [N m^2], ``GJ`` [N m^2], ``m`` [kg/m], ``I_alpha`` [kg m],
         ``x_alpha`` [m], ``L`` [m]) or ``segments``, a sequence of mappings with those keys (root to tip); and
         optionally ``masses``, a sequence of mappings with ``y`` [m], ``mass`` [kg], ``x`` [m] and ``I_alpha``
-        [kg m^2] (``x`` and ``I_alpha`` 0 unless given).
+        [kg m^2] (``x`` and ``I_alpha`` 0 unless given). A station ``y`` may be a segment end instead of a
+        number: ``"tip"`` (the span of these segments) or ``"segments.N.end"`` (the outboard end of segment N,
+        from 1), placed at that end of these lengths (docs/conventions.md, "Point masses at segment ends";
+        :func:`attached_masses` writes them so for the sweep).
 
     Returns
     -------
@@ -517,11 +534,12 @@ def build_structure(structure) -> object:
             except BeamPropertyError as exc:
                 raise BeamPropertyError(f"[[structure.segments]] #{i}: {exc}") from None
         segments = tuple(segments)
-    span = math.fsum(s.L for s in segments)  # as modal.SegmentedBeam sums it, with its tolerance below
+    ends = _segment_ends([s.L for s in segments])
+    span = ends[-1]
     points = []
     for i, p in enumerate(masses, 1):
-        y = float(p["y"])
-        if y > span * (1.0 + 1e-12):
+        y = _station(p["y"], ends, f"[[structure.masses]] #{i}")
+        if y > span * (1.0 + END_TOLERANCE):
             raise BeamPropertyError(f"[[structure.masses]] #{i}: y = {y!r} m is beyond the span {span!r} m; a "
                                     f"station lies from the root (0) to the tip ({span!r} m)")
         try:
@@ -534,6 +552,57 @@ def build_structure(structure) -> object:
         return SegmentedBeam(segments, tuple(points))
     except BeamPropertyError as exc:
         raise BeamPropertyError(f"[structure] {exc}") from None
+
+
+def _segment_ends(lengths) -> list:
+    """The outboard end of each segment [m] of the segment ``lengths`` [m], root first: partial sums as
+    :class:`modal.SegmentedBeam` sums its span (``math.fsum``), so the last is its span."""
+    return [math.fsum(lengths[:j + 1]) for j in range(len(lengths))]
+
+
+def _station(y, ends, at: str) -> float:
+    """A mass's station [m]: the number ``y``, or the segment end a word names (``"tip"``, ``"segments.N.end"``)
+    of the segments whose outboard ends are ``ends`` [m]; a :class:`~modal.BeamPropertyError` after ``at`` for a
+    segment that does not exist."""
+    if not isinstance(y, str):
+        return float(y)
+    if y == "tip":
+        return ends[-1]
+    n = int(y.split(".")[1])
+    if n > len(ends):
+        which = "one uniform segment" if len(ends) == 1 else f"{len(ends)} segments"
+        raise BeamPropertyError(f"{at}: y = {y!r}: there is no [[structure.segments]] #{n}; this wing has {which} "
+                                f"(y = 'segments.1.end' .. 'segments.{len(ends)}.end', or 'tip')")
+    return ends[n - 1]
+
+
+def attached_masses(structure) -> list:
+    """The ``[[structure.masses]]`` tables of a validated ``[structure]`` (plain dicts) with every station at a
+    segment end written as that end: ``"tip"``, or ``"segments.N.end"`` for the end of segment N at a step.
+
+    A mass at a segment end is attached to it (docs/conventions.md, "Point masses at segment ends"): a sweep
+    that changes segment lengths builds each case from these tables (:func:`build_structure` places the words at
+    the case's ends), so that the store at the tip stays at the tip, as the derivatives of
+    :mod:`modal.derivatives` assume. A station within :data:`modal.structure.END_TOLERANCE` of the span of an
+    end is at that end; stations inside a segment, and at the root, stay numbers.
+
+    Parameters
+    ----------
+    structure : Mapping
+        A validated ``[structure]`` table (:func:`build_structure`'s argument) [SI units].
+    """
+    from modal.structure import segment_end
+
+    masses = [dict(p) for p in structure.get("masses") or ()]
+    segments = structure["segments"] if "segments" in structure else (structure,)
+    ends = _segment_ends([float(s["L"]) for s in segments])
+    for p in masses:
+        if isinstance(p["y"], str):
+            continue
+        j = segment_end([0.0] + ends, float(p["y"]))
+        if j is not None:
+            p["y"] = "tip" if j == len(ends) - 1 else f"segments.{j + 1}.end"
+    return masses
 
 
 def _collect(path: Path, seen: tuple, where: str = "") -> tuple[str, dict, list]:

@@ -53,7 +53,7 @@ from aero.continuation import PATHS as CONTINUATION_PATHS
 from aero.flutter import STATUSES as FLUTTER_STATUSES
 
 from .errors import OutputError, PipelineError, StudyError, one_line
-from .study import SCHEMA, TABLE_ARRAYS, limits_of, sweep_parameter, sweep_parameters
+from .study import SCHEMA, TABLE_ARRAYS, attached_masses, limits_of, sweep_parameter, sweep_parameters
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
            "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
@@ -867,9 +867,10 @@ def _base_values(study) -> dict:
     ``segments``, ``masses`` (lists of dicts), and the ``[aerodynamics]`` keys."""
     structure = study.tables.get("structure", {})
     base = {k: v for k, v in structure.items() if k not in ("segments", "masses")}
-    for k in ("segments", "masses"):
-        if k in structure:
-            base[k] = [dict(t) for t in structure[k]]
+    if "segments" in structure:
+        base["segments"] = [dict(t) for t in structure["segments"]]
+    if "masses" in structure:  # a mass at a segment end moves with that end in every case (docs/conventions.md)
+        base["masses"] = attached_masses(structure)
     base.update(study.tables.get("aerodynamics", {}))
     if "panels" in base:  # a read-only mapping of the study: a plain dict crosses to worker processes
         base["panels"] = dict(base["panels"])
