@@ -57,8 +57,8 @@ from .study import SCHEMA, TABLE_ARRAYS, attached_masses, limits_of, sweep_param
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
            "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
-           "nominal_seed", "nominal_analysis", "verify_sweep", "verify_cases", "VerifyReport", "load_statistics",
-           "load_verify"]
+           "nominal_seed", "nominal_analysis", "sweep_gradient", "verify_sweep", "verify_cases", "VerifyReport",
+           "load_statistics", "load_verify"]
 
 #: the most cases a sweep may have [-], checked before any value is generated. The sweep itself streams (values
 #: drawn per chunk, results checkpointed and assembled chunk by chunk: its memory does not grow with the cases);
@@ -614,6 +614,40 @@ def nominal_analysis(base: dict, modes=None, method=None, speed_min=None, speed_
     sections = sections_from(base, base.get("segments"))
     return analyse(build_structure(base), sections[0], curves=False, sensitivities=sensitivities,
                    sections=sections if "segments" in base else None, **options, **aero_options(base))
+
+
+def sweep_gradient(base: dict, names, derivatives) -> dict:
+    """``{name: derivative}`` along each swept parameter ``name`` from the chain's derivatives (the FOSM gradient).
+
+    The chain names its derivatives by the structure (:func:`aero.sensitivity.parameter_names`), a sweep by the
+    study's tables; they differ in two places, where the derivative along the swept parameter is taken from the
+    chain's: a one-segment wing given as ``[[structure.segments]]`` sweeps ``segments.1.KEY``, which the chain
+    names ``KEY``; on a stepped wing ``semi_chord`` and ``elastic_axis`` are the ``[aerodynamics]`` defaults, and
+    the derivative along a default is the sum of those of the segments that take it (0 when every segment gives
+    its own). A name the chain has no derivative for (``altitude``; a segment length with the doublet lattice) is
+    NaN.
+
+    Parameters
+    ----------
+    base : dict
+        The study's values (:func:`_case_values`' form): ``segments`` when the wing is given by segments.
+    names : sequence of str
+        The swept parameters (:attr:`SweepSpec.names`).
+    derivatives : mapping
+        ``{chain name: derivative}``, e.g. ``Analysis.sensitivities.flutter_speed`` [output per input unit].
+    """
+    segments = base.get("segments")
+    out = {}
+    for name in names:
+        head, _, rest = name.partition(".")
+        if segments is not None and len(segments) == 1 and head == "segments":
+            chain = (rest.partition(".")[2],)
+        elif segments is not None and len(segments) > 1 and name in ("semi_chord", "elastic_axis"):
+            chain = tuple(f"segments.{s}.{name}" for s, t in enumerate(segments, 1) if name not in t)
+        else:
+            chain = (name,)
+        out[name] = math.fsum(float(derivatives.get(c, math.nan)) for c in chain)
+    return out
 
 
 def nominal_seed(base: dict, modes=None, method=None, speed_min=None, speed_max=None):
@@ -2032,13 +2066,14 @@ def _write_statistics(f, study, spec) -> None:
         if nominal is not None:
             _result_group(g, f"fosm_{column}", why=nominal)
             continue
-        r = st.fosm(getattr(a.sensitivities, column), spec.tables, getattr(a.result, value))
+        r = st.fosm(sweep_gradient(at_means, spec.names, getattr(a.sensitivities, column)), spec.tables,
+                    getattr(a.result, value))
         s = mc.get(column)
         _result_group(g, f"fosm_{column}", r.as_dict(), units=CASE_COLUMNS[column],
                       monte_carlo_std=s.std if s else math.nan,
                       monte_carlo_std_low=s.std_interval[0] if s else math.nan,
                       monte_carlo_std_high=s.std_interval[1] if s else math.nan,
-                      **{f"nominal.{n}": float(a.sensitivities.values.get(n, math.nan)) for n in spec.names})
+                      **{f"nominal.{n}": float(means[n]) for n in spec.names})
 
 
 #: the answers a /verify disagreement row holds: the sweep's, the full path's and the dense arbiter's
