@@ -22,7 +22,7 @@ from aero.errors import AeroError
 from .errors import PipelineError, one_line
 
 
-__all__ = ["main", "summary", "modes_table"]
+__all__ = ["main", "summary", "modes_table", "structure_summary"]
 
 log = logging.getLogger("aeromodal")
 
@@ -54,6 +54,7 @@ def _modes(args) -> int:
             "count_below": int(basis.count_below),
             "generalized_mass": basis.generalized_mass.tolist(),
             "generalized_stiffness": basis.generalized_stiffness.tolist(),
+            "structure": _structure_json(study.structure),
         }
         print(json.dumps(out))
         return 0
@@ -96,20 +97,63 @@ def _study_files(study) -> list:
     return [study.path, *study.included]
 
 
+#: the most segments or masses :func:`structure_summary` lists one by one; beyond, their range
+LISTED = 8
+
+
+def structure_summary(segments, masses) -> str:
+    """What is analysed, in one line for the commands' headers: "1 segment (L = 6.096 m), 2 masses (21.774912 kg
+    at y = 6.096 m, 5.0 kg at y = 3.0 m)"; beyond :data:`LISTED` of a kind, their count and range.
+
+    Parameters
+    ----------
+    segments : sequence of modal.Segment
+        The segments, root to tip (their lengths ``L`` [m]).
+    masses : sequence of modal.PointMass
+        The point masses, in the order of the merged study (``masses.N`` counts them): station ``y`` [m] and
+        ``mass`` [kg].
+    """
+    def num(v):
+        return repr(float(v))
+
+    n = len(segments)
+    lengths = [float(s.L) for s in segments]
+    span = f"span {math.fsum(lengths):.6g} m"
+    if n == 1:
+        seg = f"1 segment (L = {num(lengths[0])} m)"
+    elif n <= LISTED:
+        seg = f"{n} segments (L = {', '.join(map(num, lengths))} m; {span})"
+    else:
+        seg = f"{n} segments (L = {num(min(lengths))} .. {num(max(lengths))} m; {span})"
+    k = len(masses)
+    if k == 0:
+        return f"{seg}, no masses"
+    if k <= LISTED:
+        each = ", ".join(f"{num(p.mass)} kg at y = {num(p.y)} m" for p in masses)
+        return f"{seg}, {k} mass{'es' * (k != 1)} ({each})"
+    ys = [float(p.y) for p in masses]
+    return (f"{seg}, {k} masses at y = {num(min(ys))} .. {num(max(ys))} m "
+            f"({math.fsum(float(p.mass) for p in masses):.6g} kg in all)")
+
+
+def _structure_json(structure) -> dict:
+    """What is analysed, for ``--json``: the segments' lengths ``L`` [m] root to tip and the masses' stations
+    ``y`` [m] and ``mass`` [kg], in the order ``masses.N`` counts them."""
+    return {"segments": [{"L": float(s.L)} for s in structure.segments],
+            "masses": [{"y": float(p.y), "mass": float(p.mass)} for p in structure.masses]}
+
+
 def modes_table(name: str, basis) -> str:
     """The modal table printed by ``aeromodal modes`` and ``make run``."""
     s = basis.spectrum
     segments, masses = basis.beam.segments, basis.beam.masses
-    if len(segments) == 1 and not masses:
+    head = [f"{name}: structure: {structure_summary(segments, masses)}"]
+    if len(segments) == 1:  # the uniform wing: its six values
         b = segments[0]
-        head = (f"{name}: EI = {b.EI:.6g} N m^2, GJ = {b.GJ:.6g} N m^2, m = {b.m:.6g} kg/m, I_alpha = "
-                f"{b.I_alpha:.6g} kg m, x_alpha = {b.x_alpha:.6g} m, L = {b.L:.6g} m")
-    else:
-        from modal.structure import describe
-
-        head = f"{name}: {describe(basis.beam)}"
+        head.append(f"EI = {b.EI:.6g} N m^2, GJ = {b.GJ:.6g} N m^2, m = {b.m:.6g} kg/m, I_alpha = "
+                    f"{b.I_alpha:.6g} kg m, x_alpha = {b.x_alpha:.6g} m, L = {b.L:.6g} m")
     lines = [
-        head,
+        *head,
         f"{'mode':>4}  {'omega [rad/s]':>16}  {'f [Hz]':>12}  {'bending':>8}  {'torsion':>8}  name",
     ]
     for i, (w, share, label) in enumerate(zip(basis.omega, basis.bending_share, basis.labels()), 1):
@@ -157,6 +201,7 @@ def _flutter(args) -> int:
             "aerodynamic_model": fs.aerodynamic_model,
             "mach": float(fs.mach),
             "matched_point": bool(study.get("aerodynamics", "matched_point", False)),
+            "structure": _structure_json(study.structure),
             "sensitivities": {} if sens is None else {  # null: not available (modal.derivatives)
                 p: {"flutter_speed": _finite_or_none(sens.flutter_speed[p]),
                     "flutter_frequency": _finite_or_none(sens.flutter_frequency[p])}
@@ -168,6 +213,7 @@ def _flutter(args) -> int:
     print(f"{study.name}: {r.modes} exact modes, {_aero_name(fs.model.aero, fs.mach)}, "
           f"rho = {fs.model.aero.section.density:.6g} kg/m^3, method {r.method}, speeds {r.speed_min:.6g} .. "
           f"{r.speed_max:.6g} m/s")
+    print(f"structure: {structure_summary(study.structure.segments, study.structure.masses)}")
     if study.segmented:  # k is defined on the root segment's semichord
         print(f"reference semichord b_ref = {fs.model.aero.section.semi_chord:.6g} m (root segment; k = omega b_ref / V)")
     if r.flutters:
@@ -337,6 +383,7 @@ def summary(results, times=None) -> str:
     """The short summary table of a result (``aeromodal run`` and ``aeromodal show``)."""
     m = results.modes
     lines = [f"study {results.study_name} (input sha256 {results.input_sha256[:16]}...)",
+             f"structure: {structure_summary(results.segments, results.masses)}",
              f"{'mode':>4}  {'omega [rad/s]':>16}  {'f [Hz]':>12}  {'bending':>8}  name"]
     for i, (w, sh, lab) in enumerate(zip(m.omega, m.bending_share, m.labels), 1):
         lines.append(f"{i:>4}  {w:>16.9f}  {w / (2 * math.pi):>12.6f}  {100 * sh:>7.1f}%  {lab}")

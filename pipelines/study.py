@@ -12,9 +12,24 @@ form may have point masses, one ``[[structure.masses]]`` table each (``y`` stati
 the elastic axis [kg m^2], both 0 unless given). The keys of these tables are in :data:`TABLE_ARRAYS`; errors name the table
 by its index as the user counts them, from 1 (``[[structure.segments]] #2``). :attr:`Study.structure` is a
 :class:`modal.CantileverBeam` for the uniform form without masses, else a :class:`modal.SegmentedBeam`, built by
-:func:`build_structure` (which the sweep uses for every case). A top-level ``include = "file.toml"``
-(or a list of files) reads shared tables first, resolved beside the including file and then in the project's
-``data/`` folder; the including file's own values override single keys.
+:func:`build_structure` (which the sweep uses for every case).
+
+A top-level ``include = "file.toml"`` (or a list of files) reads shared tables first, resolved beside the
+including file and then in the project's ``data/`` folder, each file of the list over the ones before it and the
+including file over all of them (:func:`_overlay`; includes of includes likewise):
+
+* single keys override (``density`` and ``altitude`` are one choice: setting either drops the other);
+  ``[aerodynamics.panels]`` merges key by key;
+* ``[[structure.masses]]`` append: a file adds its stores to those of the wing it includes, the included ones
+  first (so ``masses.N`` counts them first, in include order);
+* ``[[structure.segments]]`` replace the included structure as a whole, its uniform keys or its segments (a
+  different wing; a log line says so, a warning when they replace segments); uniform keys over included segments
+  are refused, since a study is either form;
+* ``[sweep.parameters]`` replaces the included sweep's parameters as a whole;
+* ``[study]`` is never included: a study's name and description are its own (else its file's stem).
+
+Every command prints what it analyses (segments with their lengths, masses with their stations), so nothing an
+include contributes is hidden.
 
 ``[aerodynamics] model`` chooses Theodorsen strip theory (``"strip"``, the default) or the doublet lattice
 (``"dlm"``, :mod:`aero.dlm`), which also takes ``mach`` (0 <= M < 1), ``matched_point = true`` (with
@@ -30,6 +45,7 @@ from __future__ import annotations
 
 import difflib
 import importlib.resources
+import logging
 import math
 import re
 import tomllib
@@ -42,6 +58,8 @@ from modal import BeamPropertyError, CantileverBeam
 from modal.structure import END_TOLERANCE
 
 from .errors import StudyError
+
+log = logging.getLogger(__name__)
 
 __all__ = ["Study", "load_study", "build_structure", "attached_masses", "sweep_parameter", "sweep_parameters", "SCHEMA", "TABLE_ARRAYS", "UNIFORM_KEYS", "MAX_SEGMENTS",
            "MAX_MASSES", "DATA_DIR", "SUBTABLES", "MAX_CHORDWISE", "MAX_SPANWISE", "MAX_BOXES"]
@@ -454,9 +472,10 @@ def _check_subtable(fname: str, table: str, key: str, value) -> MappingProxyType
     return MappingProxyType(checked)
 
 
-def _check_aerodynamics(fname: str, aero) -> None:
-    """The keys of ``[aerodynamics]`` that depend on each other (model, mach, matched_point, altitude, panels):
-    a one-line :class:`StudyError` naming the conflict."""
+def _check_aerodynamics(fname: str, aero, segments: int = 1) -> None:
+    """The keys of ``[aerodynamics]`` that depend on each other (model, mach, matched_point, altitude, panels)
+    and on the number of structural ``segments`` (the doublet lattice needs a strip per segment): a one-line
+    :class:`StudyError` naming the conflict and what would work."""
     model = aero.get("model", "strip")
     if model == "strip":
         if aero.get("mach", 0.0) > 0.0:
@@ -476,7 +495,25 @@ def _check_aerodynamics(fname: str, aero) -> None:
     panels = aero.get("panels") or {}
     from aero.dlm import DEFAULT_CHORDWISE, DEFAULT_SPANWISE
 
-    boxes = panels.get("chordwise", DEFAULT_CHORDWISE) * panels.get("spanwise", DEFAULT_SPANWISE)
+    chordwise = panels.get("chordwise", DEFAULT_CHORDWISE)
+    spanwise = panels.get("spanwise", DEFAULT_SPANWISE)
+    if model == "dlm" and spanwise < segments:
+        at = f"{fname}: [aerodynamics.panels]"
+        need = (f"the doublet lattice needs at least one strip per segment: this wing has {segments} "
+                "[[structure.segments]] tables")
+        most = min(MAX_SPANWISE, MAX_BOXES // chordwise)
+        given = f"spanwise = {spanwise}" if "spanwise" in panels else f"the default spanwise = {spanwise}"
+        across = f"chordwise = {chordwise}" if "chordwise" in panels else f"the default chordwise = {chordwise}"
+        if segments > MAX_SPANWISE:
+            raise StudyError(f"{at} {need}, at most {MAX_SPANWISE} strips are allowed (pipelines.study.MAX_SPANWISE); "
+                             "use strip theory (model = 'strip') or merge segments")
+        if segments > most:
+            raise StudyError(f"{at} {need}; with {across}, at most {most} strips are allowed "
+                             f"(pipelines.study.MAX_BOXES = {MAX_BOXES} boxes on the half wing): set chordwise <= "
+                             f"{MAX_BOXES // segments} and spanwise >= {segments}, use strip theory (model = 'strip') "
+                             "or merge segments")
+        raise StudyError(f"{at} {given}: {need}; set spanwise = {segments} .. {most}")
+    boxes = chordwise * spanwise
     if boxes > MAX_BOXES:
         raise StudyError(f"{fname}: [aerodynamics.panels] chordwise x spanwise = {boxes} boxes: at most "
                          f"{MAX_BOXES} on the half wing (pipelines.study.MAX_BOXES; the AIC build grows like the "
@@ -606,11 +643,16 @@ def attached_masses(structure) -> list:
 
 
 def _collect(path: Path, seen: tuple, where: str = "") -> tuple[str, dict, list]:
-    """Read ``path`` and its includes; returns (text, merged raw tables, included paths)."""
+    """Read ``path`` and its includes; returns (text, merged raw tables, included paths).
+
+    The includes are read first, in order, each merged over the ones before it, and then the file's own tables
+    over all of them, by :func:`_overlay` (the rules are in the module docstring). ``[study]`` is the file's own:
+    the name and description of an included file describe that file, not the study that includes it."""
     if path.resolve() in seen:
         raise StudyError(f"{path.name}: include cycle through {' -> '.join(p.name for p in seen + (path,))}")
     text, doc = _read(path, where)
     merged: dict = {}
+    origin: dict = {}
     included: list = []
     inc = doc.pop("include", None)
     if inc is not None:
@@ -618,8 +660,8 @@ def _collect(path: Path, seen: tuple, where: str = "") -> tuple[str, dict, list]
             ipath = _resolve_include(name, path.parent, path.name)
             _, idoc, inner = _collect(ipath, seen + (path.resolve(),), f"{path.name}: include: ")
             included += inner + [ipath]
-            for table, values in idoc.items():
-                merged.setdefault(table, {}).update(values)
+            idoc.pop("study", None)
+            _overlay(merged, idoc, path.name, ipath.name, origin)
     for table, values in doc.items():
         if table not in SCHEMA:
             if not isinstance(values, dict):
@@ -633,19 +675,60 @@ def _collect(path: Path, seen: tuple, where: str = "") -> tuple[str, dict, list]
         for key in values:
             if key not in SCHEMA[table]:
                 raise StudyError(f"{path.name}: [{table}] {key!r} is not a key of [{table}]{_suggest(key, SCHEMA[table])}")
+    _overlay(merged, doc, path.name, path.name, origin)
+    return text, merged, included
+
+
+def _overlay(merged: dict, doc: dict, fname: str, source: str, origin: dict) -> None:
+    """Merge the raw tables ``doc`` of the file ``source`` over ``merged`` (what the files before it gave), in
+    place.
+
+    Single keys override; a sub-table (``[aerodynamics.panels]``) merges key by key; ``[[structure.masses]]``
+    append (a file adds stores to the wing it includes); ``[[structure.segments]]`` replace the structure as a
+    whole, the uniform keys or the segments before them (a different wing: logged, at WARNING when they replace
+    segments, so that a study meant to change one segment does not silently lose the others); ``[sweep.parameters]``
+    replaces the included sweep's parameters as a whole (a sweep is one set of parameters; its header names
+    them). ``fname`` is the study file being read, for the log line; ``origin`` records which file gave the
+    segments (``origin["segments"]``)."""
+    for table, values in doc.items():
+        if not isinstance(values, dict):  # refused by the including file's checks, or by the included file's own
+            merged[table] = values
+            continue
         target = merged.setdefault(table, {})
         if table == "structure" and "segments" in values:
-            # a study giving segments replaces the uniform structure it included (and vice versa is an error)
-            for k in UNIFORM_KEYS:
-                target.pop(k, None)
+            replaced = target.pop("segments", None)
+            uniform = [k for k in UNIFORM_KEYS if target.pop(k, None) is not None]
+            new = _tables(values["segments"], "segments")
+            if replaced is not None:
+                log.warning("%s: the %s of %s replace the %s of %s (segments replace the structure as a whole; "
+                            "point masses append)", fname, new, source, _tables(replaced, "segments"),
+                            origin.get("segments", "an include"))
+            elif uniform:
+                log.info("%s: the %s of %s replace the uniform [structure] of the included wing (segments replace "
+                         "the structure as a whole)", fname, new, source)
+            origin["segments"] = source
         for group in _ALTERNATIVES.get(table, ()):
             # a study that sets one of a group of alternatives overrides the others it included
             if any(k in values for k in group):
                 for k in group:
                     if k not in values:
                         target.pop(k, None)
-        target.update(values)
-    return text, merged, included
+        for key, value in values.items():
+            spec = SCHEMA.get(table, {}).get(key)
+            before = target.get(key)
+            if spec is not None and spec.kind == "subtable" and isinstance(value, dict) and isinstance(before, dict):
+                target[key] = {**before, **value}
+            elif (table, key) == ("structure", "masses") and isinstance(value, list) and isinstance(before, list):
+                target[key] = before + value
+            else:
+                target[key] = value
+
+
+def _tables(value, key: str) -> str:
+    """``"3 [[structure.segments]] tables"`` (or "1 ... table") for a log line; a non-list as it is."""
+    if not isinstance(value, list):
+        return f"[structure] {key} = {_short(value)}"
+    return f"{len(value)} [[structure.{key}]] table{'s' * (len(value) != 1)}"
 
 
 def load_study(path) -> Study:
@@ -679,7 +762,7 @@ def load_study(path) -> Study:
     aero = tables.get("aerodynamics", {})
     if "density" in aero and "altitude" in aero:
         raise StudyError(f"{fname}: [aerodynamics] give either 'density' [kg/m^3] or 'altitude' [m], not both")
-    _check_aerodynamics(fname, aero)
+    _check_aerodynamics(fname, aero, len(structure.get("segments") or (None,)))
     try:
         built = build_structure(structure)
     except BeamPropertyError as exc:

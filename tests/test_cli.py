@@ -77,7 +77,8 @@ def test_flutter_json_with_sensitivities(capsys):
     out = json.loads(capsys.readouterr().out)
     assert set(out) == {"status", "critical", "speed_range", "flutter_speed", "flutter_frequency", "reduced_frequency",
                         "method", "modes", "divergence_speed", "reference_semi_chord", "aerodynamic_model", "mach",
-                        "matched_point", "sensitivities"}
+                        "matched_point", "structure", "sensitivities"}
+    assert out["structure"] == {"segments": [{"L": 6.096}], "masses": []}  # data/goland_1945.toml
     assert out["aerodynamic_model"] == "strip" and out["mach"] == 0.0 and out["matched_point"] is False
     assert out["status"] == "flutter" and out["critical"] == "flutter"
     assert out["method"] == "casadi" and out["modes"] == 6

@@ -303,9 +303,11 @@ def test_the_text_outputs_name_the_segments_and_the_reference_semichord():
     path = DATA_DIR / "stepped_wing.toml"
     rc, out, err = cli("modes", path, "-n", "3")
     assert rc == 0, err
-    assert out.splitlines()[0] == "stepped_wing: 3 segments, 0 point masses, span 6.096 m"
+    assert out.splitlines()[0] == ("stepped_wing: structure: 3 segments (L = 2.032, 2.032, 2.032 m; span 6.096 m), "
+                                   "no masses")  # data/stepped_wing.toml
     rc, out, err = cli("flutter", path)
     assert rc == 0, err
     assert "reference semichord b_ref = 1.00584 m (root segment; k = omega b_ref / V)" in out.splitlines()
     rc, out, err = cli("modes", DATA_DIR / "goland_1945.toml", "-n", "2")  # a uniform wing: its six values
-    assert out.splitlines()[0].startswith("goland_1945: EI = 9.773e+06 N m^2, GJ = 987600 N m^2, m = 35.72 kg/m")
+    assert out.splitlines()[0] == "goland_1945: structure: 1 segment (L = 6.096 m), no masses"
+    assert out.splitlines()[1].startswith("EI = 9.773e+06 N m^2, GJ = 987600 N m^2, m = 35.72 kg/m")
