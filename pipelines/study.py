@@ -61,7 +61,8 @@ from .errors import StudyError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Study", "load_study", "build_structure", "attached_masses", "sweep_parameter", "sweep_parameters", "SCHEMA", "TABLE_ARRAYS", "UNIFORM_KEYS", "MAX_SEGMENTS",
+__all__ = ["Study", "load_study", "build_structure", "attached_masses", "sweep_parameter", "sweep_parameters",
+           "SWEEPABLE", "SWEEPABLE_AERODYNAMICS", "NOT_SWEEPABLE", "SCHEMA", "TABLE_ARRAYS", "UNIFORM_KEYS", "MAX_SEGMENTS",
            "MAX_MASSES", "DATA_DIR", "SUBTABLES", "MAX_CHORDWISE", "MAX_SPANWISE", "MAX_BOXES"]
 
 #: The bundled data sets and studies: the package ``pipelines.data`` (``data/`` of the source tree, mapped by
@@ -788,6 +789,10 @@ def sweep_parameters(study) -> dict:
             for index, keys in value.items():
                 for key, spec in keys.items():
                     out[f"{name}.{index}.{key}"] = spec
+        elif name in SCHEMA and isinstance(value, dict) and value and all(
+                isinstance(v, dict) and _is_parameter_table(v) for v in value.values()):
+            for key, spec in value.items():  # an unquoted aerodynamics.mach: refused by sweep_parameter, by name
+                out[f"{name}.{key}"] = spec
         else:
             out[name] = value
     return out
@@ -798,24 +803,68 @@ def _is_parameter_table(value: dict) -> bool:
     return bool(set(value) & {"values", "start", "stop", "num", "distribution"})
 
 
+#: the keys of ``[aerodynamics]`` a sweep varies (with :data:`UNIFORM_KEYS`, the plain sweepable names)
+SWEEPABLE_AERODYNAMICS = ("semi_chord", "elastic_axis", "density", "altitude", "mach")
+#: the plain sweepable parameters; every key of a segment or a mass (:data:`TABLE_ARRAYS`) is swept as
+#: ``segments.N.KEY`` or ``masses.N.KEY``
+SWEEPABLE = UNIFORM_KEYS + SWEEPABLE_AERODYNAMICS
+_COUNT = "a whole-number count of the discretisation, not a property of the wing: run one sweep per value"
+_CHOICE = "a choice, not a number: run one sweep per choice"
+_SEARCH = ("a search setting, not a property of the wing: a flutter point inside the range searched does not "
+           "depend on it")
+#: the keys of a study that a sweep does not vary, and why (the one-line error of naming one says it)
+NOT_SWEEPABLE = {
+    "modes": "[flutter] modes is the number of exact modes, " + _COUNT,
+    "speed_min": "[flutter] speed_min is " + _SEARCH,
+    "speed_max": "[flutter] speed_max is " + _SEARCH,
+    "method": "[flutter] method is the solver, " + _CHOICE,
+    "sensitivities": "[flutter] sensitivities is an output option, not a property of the wing",
+    "model": "[aerodynamics] model is " + _CHOICE,
+    "matched_point": "[aerodynamics] matched_point is an analysis of aeromodal flutter (a sweep runs every case at "
+                     "its Mach number); sweep mach instead",
+    "panels": "[aerodynamics.panels] is the panel grid, " + _COUNT,
+    "chordwise": "[aerodynamics.panels] chordwise is " + _COUNT,
+    "spanwise": "[aerodynamics.panels] spanwise is " + _COUNT,
+    "spacing": "[aerodynamics.panels] spacing is " + _CHOICE,
+    "symmetry": "[aerodynamics.panels] symmetry is " + _CHOICE,
+    **{k: f"[sweep] {k} is a setting of the sweep itself" for k in SCHEMA["sweep"]},
+    **{k: f"[output] {k} is an output option" for k in SCHEMA["output"]},
+    **{k: f"[study] {k} is a text, not a number" for k in SCHEMA["study"]},
+    "segments": "a segment's key is swept as segments.N.KEY (N from 1, KEY one of "
+                + ", ".join(TABLE_ARRAYS[("structure", "segments")]) + ")",
+    "masses": "a mass's key is swept as masses.N.KEY (N from 1, KEY one of "
+              + ", ".join(TABLE_ARRAYS[("structure", "masses")]) + ")",
+}
+
+
 def sweep_parameter(study, name: str) -> tuple:
     """Where the swept parameter ``name`` of ``study`` goes: ``(table, index, key, spec)``.
 
     ``name`` is a key of the uniform ``[structure]`` (``"GJ"``, uniform studies only), of ``[aerodynamics]``
-    (``"semi_chord"``, ``"elastic_axis"``, ``"density"``, ``"altitude"``), or ``"segments.N.KEY"`` /
-    ``"masses.N.KEY"``: key KEY of the N-th ``[[structure.segments]]`` or ``[[structure.masses]]`` table,
-    N counted from 1 as written. ``table`` is ``"structure"``, ``"aerodynamics"``, ``"segments"`` or
-    ``"masses"``; ``index`` is 0-based (None for a plain key). A :class:`StudyError` (one line) otherwise.
+    (:data:`SWEEPABLE_AERODYNAMICS`: ``"semi_chord"``, ``"elastic_axis"``, ``"density"``, ``"altitude"``, and
+    ``"mach"`` for the doublet lattice without a matched point), or ``"segments.N.KEY"`` / ``"masses.N.KEY"``:
+    key KEY of the N-th ``[[structure.segments]]`` or ``[[structure.masses]]`` table, N counted from 1 in the
+    merged study (an include's masses first). ``table`` is ``"structure"``, ``"aerodynamics"``, ``"segments"``
+    or ``"masses"``; ``index`` is 0-based (None for a plain key). A :class:`StudyError` (one line) otherwise,
+    saying why for a key of the study that is not swept (:data:`NOT_SWEEPABLE`).
     """
     fname = study.path.name
     at = f"{fname}: [sweep.parameters] {name!r}"
     structure = study.tables.get("structure", {})
-    aero_keys = ("semi_chord", "elastic_axis", "density", "altitude")
-    plain = UNIFORM_KEYS + aero_keys
+    aero_keys = SWEEPABLE_AERODYNAMICS
+    plain = SWEEPABLE
     if not isinstance(name, str):
         raise StudyError(f"{at}: not a parameter name")
     head, dot, rest = name.partition(".")
     if not dot:
+        if name == "mach":
+            aero = study.tables.get("aerodynamics", {})
+            if aero.get("model", "strip") != "dlm":
+                raise StudyError(f"{at}: Theodorsen strip theory is incompressible (M = 0): sweeping mach needs "
+                                 "[aerodynamics] model = 'dlm'")
+            if aero.get("matched_point", False):
+                raise StudyError(f"{at}: [aerodynamics] matched_point = true computes the Mach number from the "
+                                 "flutter speed; remove matched_point to sweep mach")
         if name in aero_keys:
             return "aerodynamics", None, name, SCHEMA["aerodynamics"][name]
         if name in UNIFORM_KEYS:
@@ -826,9 +875,18 @@ def sweep_parameter(study, name: str) -> tuple:
                 raise StudyError(f"{at}: this study has {n} [[structure.segments]] tables, not the uniform "
                                  f"[structure]: sweep a segment's key, e.g. 'segments.1.{name}' (1 .. {n})")
             return "structure", None, name, SCHEMA["structure"][name]
+        if name in NOT_SWEEPABLE:
+            raise StudyError(f"{at} is not swept: {NOT_SWEEPABLE[name]}")
+        if name in SCHEMA:
+            example = next((k for k in SWEEPABLE if k in SCHEMA[name]), "GJ")
+            raise StudyError(f"{at} is a table of a study, not a parameter: name its key alone, e.g. {example!r}")
         options = list(plain) + ["segments.N.KEY", "masses.N.KEY"]
         raise StudyError(f"{at} is not a sweepable parameter{_suggest(name, options)}")
     if head not in ("segments", "masses"):
+        if head in SCHEMA and rest in SWEEPABLE:
+            raise StudyError(f"{at}: name the key alone, {rest!r} (a dotted name is segments.N.KEY or masses.N.KEY)")
+        if head in SCHEMA and rest in NOT_SWEEPABLE:
+            raise StudyError(f"{at} is not swept: {NOT_SWEEPABLE[rest]}")
         raise StudyError(f"{at} is not a sweepable parameter: a dotted name is segments.N.KEY or masses.N.KEY"
                          f"{_suggest(head, ('segments', 'masses'))}")
     schema = TABLE_ARRAYS[("structure", head)]

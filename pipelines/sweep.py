@@ -21,8 +21,10 @@ sub-tables define the cases::
   chunk by chunk and the file assembled from the checkpoint a chunk at a time: the sweep's memory does not grow
   with its cases.
 
-Any structure or aerodynamics key can be swept (``EI, GJ, m, I_alpha, x_alpha, L, semi_chord, elastic_axis,
-density, altitude``; the six structure keys in a uniform study only). A study with ``[[structure.segments]]``
+Any structure or aerodynamics key can be swept (:data:`pipelines.study.SWEEPABLE`: ``EI, GJ, m, I_alpha,
+x_alpha, L, semi_chord, elastic_axis, density, altitude, mach``; the six structure keys in a uniform study only,
+``mach`` with the doublet lattice only, each case at its own Mach number); the other keys of a study are refused
+with the reason (:data:`pipelines.study.NOT_SWEEPABLE`). A study with ``[[structure.segments]]``
 sweeps a key of one segment as ``"segments.N.KEY"`` and any study with ``[[structure.masses]]`` a key of one mass
 as ``"masses.N.KEY"``, N counted from 1 in the order the tables are written (``segments.2.GJ``, ``masses.1.mass``,
 ``segments.3.semi_chord``; quoted or not: TOML reads an unquoted dotted key as nested tables, which
@@ -53,7 +55,7 @@ from aero.continuation import PATHS as CONTINUATION_PATHS
 from aero.flutter import STATUSES as FLUTTER_STATUSES
 
 from .errors import OutputError, PipelineError, StudyError, one_line
-from .study import SCHEMA, TABLE_ARRAYS, attached_masses, limits_of, sweep_parameter, sweep_parameters
+from .study import SCHEMA, SWEEPABLE, TABLE_ARRAYS, attached_masses, limits_of, sweep_parameter, sweep_parameters
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
            "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
@@ -81,8 +83,8 @@ def max_workers() -> int:
 
     return WORKERS_PER_CORE * (os.cpu_count() or 1)
 
-#: the plain (undotted) sweepable parameters; a segment's or a mass's keys are "segments.N.KEY", "masses.N.KEY"
-SWEEPABLE = ("EI", "GJ", "m", "I_alpha", "x_alpha", "L", "semi_chord", "elastic_axis", "density", "altitude")
+# the plain (undotted) sweepable parameters are pipelines.study.SWEEPABLE; a segment's or a mass's keys are
+# "segments.N.KEY", "masses.N.KEY"
 _SPECS = {**{k: SCHEMA["structure"][k] for k in SWEEPABLE if k in SCHEMA["structure"]},
           **{k: SCHEMA["aerodynamics"][k] for k in SWEEPABLE if k in SCHEMA["aerodynamics"]}}
 
@@ -209,9 +211,11 @@ def _outside(name, v) -> str | None:
     if limit is None:
         return None
     (lo, hi), why = limit
-    if lo <= v <= hi:
-        return None
-    return f"{name} = {float(v)!r}: outside the plausible range {lo:g} to {hi:g} [{UNITS[name]}] ({why})"
+    if not lo <= v <= hi:
+        return f"{name} = {float(v)!r}: outside the plausible range {lo:g} to {hi:g} [{UNITS[name]}] ({why})"
+    if _spec(name).rule == "subsonic" and not v < 1.0:  # mach: 0 <= M < 1, the upper limit excluded
+        return f"{name} = {float(v)!r}: must satisfy 0 <= {name} < 1 (the doublet-lattice method is subsonic)"
+    return None
 
 
 def _plausible(fname, name, key, v):
@@ -452,7 +456,8 @@ def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=N
         out[column] = np.nan
     reasons = [""] * len(rows)
     segmented = "segments" in base
-    aero = aero_options(base)  # the doublet-lattice model and its Mach number (not sweepable): once per chunk
+    aero = aero_options(base)  # the doublet-lattice model and the study's Mach number, once per chunk
+    machs = {}  # index -> the case's Mach number, when mach is swept
     seed = None
     if continuation and (method or DEFAULT_METHOD) == "casadi":
         seed = nominal_seed(base, modes, method, speed_min, speed_max)
@@ -468,6 +473,8 @@ def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=N
             out["status"][i] = STATUS["failed"]
             reasons[i] = f"StudyError: {implausible}"
             continue
+        if "mach" in names:
+            machs[i] = {"mach": p["mach"]}
         try:
             cases.append((i, build_structure(p), sections_from(p, p.get("segments"))))  # Study.structure's builder
         except (ModalError, AeroError) as exc:
@@ -488,7 +495,7 @@ def evaluate_cases(base: dict, names, rows, modes=None, method=None, speed_min=N
             # k-method instead of the p-k diagram; all solve the same equation there
             # (test_a_sweep_case_equals_aeromodal_flutter checks 1e-12)
             a = analyse(structure, sections[0], curves=False, basis=basis, sections=sections if segmented else None,
-                        seed=seed, continued=batched.get(i), **options, **aero)
+                        seed=seed, continued=batched.get(i), **options, **{**aero, **machs.get(i, {})})
         except (ModalError, AeroError) as exc:
             failed(i, exc)
             continue

@@ -186,7 +186,8 @@ def test_a_uniform_wing_as_one_segment_gives_the_scalar_answers(tmp_path):
         assert rc == 0, err
         runs[name] = modes, json.loads(out)
     (m1, f1), (m2, f2) = runs["scalar"], runs["one"]
-    assert set(m1) == set(m2) == {"omega", "count_below", "generalized_mass", "generalized_stiffness"}
+    assert set(m1) == set(m2) == {"omega", "count_below", "generalized_mass", "generalized_stiffness", "structure"}
+    assert m1["structure"] == m2["structure"] == {"segments": [{"L": 6.096}], "masses": []}
     np.testing.assert_allclose(m2["omega"], m1["omega"], rtol=1e-12, atol=0)
     assert m1["count_below"] == m2["count_below"]
     np.testing.assert_allclose(m2["generalized_mass"], np.eye(6), atol=1e-12)
