@@ -19,7 +19,8 @@ PAPER = str(DATA_DIR / "goland_banerjee1999.toml")
 def test_modes_json(capsys):
     assert main(["modes", PAPER, "-n", "4", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"omega", "count_below", "generalized_mass", "generalized_stiffness"}
+    assert set(out) == {"omega", "count_below", "generalized_mass", "generalized_stiffness", "structure"}
+    assert out["structure"] == {"segments": [{"L": 6.0}], "masses": []}  # data/goland_banerjee1999.toml
     # Banerjee (1999) section 3: 49.6 and 97.0 rad/s (3 digits printed)
     np.testing.assert_allclose(out["omega"][:2], [49.6, 97.0], rtol=1e-3)
     assert out["count_below"] == 4
