@@ -75,7 +75,9 @@ def test_the_words_tip_and_segments_n_end_are_those_stations(tmp_path):
     assert words.structure == study(tmp_path, STEPPED, "n.toml").structure
     s = build_structure(case(words, ["segments.2.L"], [2.5]))  # the tip moves, the first step does not
     assert [p.y for p in s.masses] == [2.032, 3.0, s.span] and s.span == pytest.approx(6.564, rel=1e-15)
-    uniform = study(tmp_path, 'include = "goland_tip_store.toml"\n[[structure.masses]]\ny = "segments.1.end"\n'
+    # the clean wing and the store at its one segment's end: goland_tip_store (an include of the tip-store wing
+    # would add this store to its own: masses append)
+    uniform = study(tmp_path, 'include = "goland_1945.toml"\n[[structure.masses]]\ny = "segments.1.end"\n'
                     'mass = 21.774912\nx = 0.310896\nI_alpha = 8.173549\n', "u.toml")
     assert uniform.structure == load_study(DATA_DIR / "goland_tip_store.toml").structure
 
