@@ -19,7 +19,8 @@ PAPER = str(DATA_DIR / "goland_banerjee1999.toml")
 def test_modes_json(capsys):
     assert main(["modes", PAPER, "-n", "4", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"omega", "count_below", "generalized_mass", "generalized_stiffness"}
+    assert set(out) == {"omega", "count_below", "generalized_mass", "generalized_stiffness", "structure"}
+    assert out["structure"] == {"segments": [{"L": 6.0}], "masses": []}  # data/goland_banerjee1999.toml
     # Banerjee (1999) section 3: 49.6 and 97.0 rad/s (3 digits printed)
     np.testing.assert_allclose(out["omega"][:2], [49.6, 97.0], rtol=1e-3)
     assert out["count_below"] == 4
@@ -77,7 +78,8 @@ def test_flutter_json_with_sensitivities(capsys):
     out = json.loads(capsys.readouterr().out)
     assert set(out) == {"status", "critical", "speed_range", "flutter_speed", "flutter_frequency", "reduced_frequency",
                         "method", "modes", "divergence_speed", "reference_semi_chord", "aerodynamic_model", "mach",
-                        "matched_point", "sensitivities"}
+                        "matched_point", "structure", "sensitivities"}
+    assert out["structure"] == {"segments": [{"L": 6.096}], "masses": []}  # data/goland_1945.toml
     assert out["aerodynamic_model"] == "strip" and out["mach"] == 0.0 and out["matched_point"] is False
     assert out["status"] == "flutter" and out["critical"] == "flutter"
     assert out["method"] == "casadi" and out["modes"] == 6
