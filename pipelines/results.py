@@ -16,7 +16,7 @@ import h5py
 import numpy as np
 
 from .errors import PipelineError
-from .store import FORMAT, FORMAT_VERSION, new_group, put
+from .store import FORMAT, FORMAT_VERSION, Opened, new_group, put
 
 __all__ = ["RunRecord", "Results", "ModesRecord", "FlutterRecord", "CurvesRecord", "SensitivityRecord", "DLMRecord",
            "AERODYNAMIC_MODELS", "aerodynamic_model_of", "flutter_pressures",
@@ -99,23 +99,32 @@ def _git_commit(root=None) -> str:
         return ""
 
 
-def provenance() -> dict:
-    """Package versions, Python, platform and git commit (when the source tree is a git checkout)."""
-    import casadi
-    import matplotlib
-    import scipy
+#: the packages whose installed versions /provenance stores, in its order
+PROVENANCE_PACKAGES = ("numpy", "scipy", "casadi", "h5py", "matplotlib", "numba")
 
-    out = {"aeromodal": package_version(), "python": platform.python_version(), "numpy": np.__version__,
-           "scipy": scipy.__version__, "casadi": casadi.__version__, "h5py": h5py.__version__,
-           "hdf5": h5py.version.hdf5_version, "matplotlib": matplotlib.__version__,
-           "platform": platform.platform(), "git_commit": _git_commit(), "code_sha256": code_digest()}
+
+def _installed_version(distribution: str) -> str:
+    """The installed version of ``distribution`` from its metadata ("" when it is not installed), without
+    importing it."""
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
-        import numba
+        return version(distribution)
+    except PackageNotFoundError:
+        return ""
 
-        out["numba"] = numba.__version__
-    except ImportError:  # pragma: no cover
-        out["numba"] = ""
-    return out
+
+def provenance() -> dict:
+    """Package versions, Python, platform and git commit (when the source tree is a git checkout).
+
+    The versions are read from the installed packages' metadata (:func:`importlib.metadata.version`), never by
+    importing them: importing matplotlib while a file is being written leaves reference cycles (exceptions
+    caught during its import keep their frames, and with them the writer's h5py objects) that only the cyclic
+    garbage collector frees, at a moment that depends on the process."""
+    return {"aeromodal": package_version(), "python": platform.python_version(),
+            **{name: _installed_version(name) for name in PROVENANCE_PACKAGES},
+            "hdf5": h5py.version.hdf5_version, "platform": platform.platform(), "git_commit": _git_commit(),
+            "code_sha256": code_digest()}
 
 
 @dataclass(frozen=True)
@@ -208,7 +217,8 @@ class RunRecord:
                        quadrature_order=int(B.quadrature_order), normalization=B.normalization)
         put(g, "certificate_points", s.certificate[0], "rad/s", "frequencies between consecutive natural ones")
         put(g, "certificate_counts", np.asarray(s.certificate[1], dtype=np.int64), "-", "Wittrick-Williams J there")
-        _write_quadrature(new_group(g, "quadrature"), B)
+        with Opened() as opened:
+            _write_quadrature(opened(new_group(g, "quadrature")), B)
 
     def _aero(self, g):
         fs = self.flutter
@@ -249,7 +259,12 @@ class RunRecord:
             "where only Q is defined)")
         put(g, "Q", Q, "-", "doublet-lattice Q_hh(k) = (rho b_ref^2 / 2) G(k), (k, mode, mode), complex: force = "
             "(V/b_ref)^2 Q(k) q (the p-k form); between the k the model interpolates by a cubic spline")
-        d = new_group(g, "dlm")
+        with Opened() as opened:
+            self._dlm_group(opened(new_group(g, "dlm")), aero, ks)
+
+    def _dlm_group(self, d, aero, ks):
+        """``/aerodynamics/dlm``: the panel grid, the AIC settings (``ks``: the table's reduced frequencies [-])
+        and the box pressures of the flutter mode."""
         grid = aero.grid
         b = grid.boxes
         d.attrs.update(chordwise=int(grid.chordwise), spanwise=int(grid.spanwise), boxes=int(grid.n),
@@ -288,9 +303,10 @@ class RunRecord:
         g.attrs["divergence_speed_units"] = "m/s"
         results = [fs.result] + ([fs.sweep] if fs.sweep is not None and fs.sweep.method != fs.result.method else [])
         for r in results:
-            mg = new_group(g, r.method)
-            _write_flutter(mg, r)
-            mg.attrs["divergence_speed"] = g.attrs["divergence_speed"]
+            with Opened() as opened:
+                mg = opened(new_group(g, r.method))
+                _write_flutter(mg, r)
+                mg.attrs["divergence_speed"] = g.attrs["divergence_speed"]
 
     def _sens(self, g):
         s = self.sensitivities
@@ -333,13 +349,18 @@ def _write_flutter(g, r):
         "reduced_frequency [-], branch, destabilising (onset), refined (solves the flutter equation; false: a "
         "seed's interpolation)")
     if r.curves is not None:
-        c = new_group(g, "curves")
-        put(c, "speed", r.curves.speed, "m/s")
-        put(c, "damping", r.curves.damping, "-", "g, positive unstable")
-        put(c, "frequency", r.curves.frequency, "rad/s")
-        put(c, "reduced_frequency", r.curves.reduced_frequency, "-")
-        put(c, "mac", r.curves.mac, "-", "MAC with the previous point")
-        put(c, "low_mac", np.asarray(r.curves.low_mac, dtype=np.int64).reshape(-1, 2), "-", "(point, branch)")
+        with Opened() as opened:
+            _write_curves(opened(new_group(g, "curves")), r.curves)
+
+
+def _write_curves(c, curves):
+    """``curves/``: the sweep's curves of a flutter method, point by point."""
+    put(c, "speed", curves.speed, "m/s")
+    put(c, "damping", curves.damping, "-", "g, positive unstable")
+    put(c, "frequency", curves.frequency, "rad/s")
+    put(c, "reduced_frequency", curves.reduced_frequency, "-")
+    put(c, "mac", curves.mac, "-", "MAC with the previous point")
+    put(c, "low_mac", np.asarray(curves.low_mac, dtype=np.int64).reshape(-1, 2), "-", "(point, branch)")
 
 
 #: units of the columns of /structure/segments and /structure/masses (modal.structure.PROPERTIES, MASS_PROPERTIES)

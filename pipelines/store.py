@@ -24,8 +24,9 @@ Layout (every dataset has a ``units`` attribute; the full table with shapes and 
 
 Determinism: no timestamps (HDF5 object time tracking is off for every group and dataset), fixed creation
 order, plain types only (float64, int64, bool, fixed-length UTF-8 strings, complex as the h5py compound
-``{r, i}``); no pickles or object arrays. The file is written to a temporary name beside the target and
-renamed when complete (:func:`pipelines._io.atomic_path`).
+``{r, i}``); no pickles or object arrays; every group a writer holds is closed at a fixed point of the write
+(:class:`Opened`), never whenever Python's cyclic garbage collector frees it. The file is written to a temporary
+name beside the target and renamed when complete (:func:`pipelines._io.atomic_path`).
 
 HDF5 builds the file in memory (:func:`hdf5_image`, the core driver without a backing store); only the complete
 image is written to disk, by plain Python I/O. So a full disk is one ``OSError`` of that write (which
@@ -36,7 +37,7 @@ print tracebacks when they are released and can crash the interpreter at exit.
 from __future__ import annotations
 
 import hashlib
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import h5py
@@ -44,7 +45,7 @@ import numpy as np
 
 from ._io import atomic_path
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "write_results", "file_sha256", "new_group", "hdf5_image"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "write_results", "file_sha256", "new_group", "hdf5_image", "Opened"]
 
 FORMAT = "aeromodal-results"
 #: version 2 (issue 10): the structure as segments and point masses, the piecewise quadrature, per-segment
@@ -84,6 +85,29 @@ def hdf5_image(path):
         f.close()
     with open(path, "wb") as fh:
         fh.write(image)
+
+
+class Opened(ExitStack):
+    """The h5py groups and datasets a writer opens, closed when its block ends (last opened first), whatever
+    happens: ``with Opened() as opened: g = opened(new_group(f, "input"))``.
+
+    An h5py object is otherwise closed when Python frees it. One that a reference cycle reaches (a frame kept
+    alive by an exception's traceback, e.g. of an import, keeps every frame under it and their locals and closure
+    cells) is freed only when the cyclic garbage collector runs, which depends on the process's allocation
+    history; HDF5 allocates file space as objects close, so the file's bytes would depend on the collector.
+    Closing each object here, at a fixed point of the write, makes them depend on the inputs alone.
+    """
+
+    def __call__(self, obj):
+        """Register the h5py group or dataset ``obj`` to be closed with the others; returns ``obj``."""
+        ident = obj.id
+        self.callback(_close_id, ident)
+        return obj
+
+
+def _close_id(ident) -> None:
+    if ident.valid:  # the file may have been closed already (File.close closes every object of the file)
+        ident.close()
 
 
 def new_group(parent, name: str):
@@ -143,8 +167,8 @@ def _write_image(path, record, fail_after):
         _attrs(f, format=FORMAT, format_version=FORMAT_VERSION, aeromodal_version=record.version,
                study_name=record.study_name)
         for name, writer in record.writers():
-            g = new_group(f, name)
-            writer(g)
+            with Opened() as opened:
+                writer(opened(new_group(f, name)))
             if fail_after == name:
                 raise RuntimeError(f"injected failure after writing /{name}")
 
