@@ -343,13 +343,13 @@ def sweep_summary(path) -> str:
 
     from aero.continuation import PATHS
 
-    from .sweep import STATUSES, load_statistics, load_sweep
+    from .sweep import STATUSES, counted, load_statistics, load_sweep
 
     stats = load_statistics(path)
     with h5py.File(path, "r") as f:
         kind, cases, version = str(f.attrs["kind"]), int(f.attrs["cases"]), int(f.attrs.get("format_version", 1))
         names = [n for n in str(f.attrs["parameters"]).split(",") if n]
-    lines = [f"{kind} sweep of {cases} cases over {', '.join(names)} (format {version})"]
+    lines = [f"{kind} sweep of {counted(cases, 'case')} over {', '.join(names)} (format {version})"]
     if stats is None:
         r = load_sweep(path)
         status = np.bincount(r.status.astype(np.int64), minlength=len(STATUSES))
@@ -368,15 +368,16 @@ def sweep_summary(path) -> str:
         lines.append("statistics: none for a grid (its cases are not a sample of a distribution)")
         return "\n".join(lines)
     c = top["confidence"]
-    lines.append(f"statistics at {100 * c:g} % confidence over {top['sample']} ({top['sample_cases']} cases):")
+    lines.append(f"statistics at {100 * c:g} % confidence over {top['sample']} "
+                 f"({counted(top['sample_cases'], 'case')}):")
     for column, label, unit in (("flutter_speed", "V_f", "m/s"), ("flutter_frequency", "omega_f", "rad/s")):
         s = stats[column]
         if not s["available"]:
             lines.append(f"  {label}: not available: {s['reason']}")
             continue
         lines.append(f"  {label} [{unit}]: mean {s['mean']:.6g} {_interval(s['mean_low'], s['mean_high'], 6)} +- std "
-                     f"{s['std']:.4g} {_interval(s['std_low'], s['std_high'])} over {s['count']} flutter cases "
-                     f"({s['interval_method']}, {s['resamples']} resamples)")
+                     f"{s['std']:.4g} {_interval(s['std_low'], s['std_high'])} over {counted(s['count'], 'flutter case')} "
+                     f"({s['interval_method']}, {counted(s['resamples'], 'resample')})")
         ps = sorted((float(k[1:]), k) for k in s if k.startswith("P") and "_" not in k)
         lines.append(f"  {label} [{unit}]: " + ", ".join(
             f"{k} {s[k]:.6g} {_interval(s[k + '_low'], s[k + '_high'], 6)}" for _, k in ps) + " (order statistics)")
@@ -384,7 +385,7 @@ def sweep_summary(path) -> str:
         e, limit = stats["exceedance"], top["limit_speed"]
         if e["available"]:
             line = (f"  P(V_f < {limit:g} m/s) = {e['probability']:.4g} {_interval(e['low'], e['high'])} "
-                    f"({e['method']}; {e['below']} of {e['cases']} cases, {e['failed']} failed left out)")
+                    f"({e['method']}; {e['below']} of {counted(e['cases'], 'case')}, {e['failed']} failed left out)")
             if e["failed"] and "failed_above" in e:  # what the failures can hide: each above, or each below
                 line += (f"; {e['failed_above']:.4g} .. {e['failed_below']:.4g} with the failed cases all above or "
                          "all below")
@@ -478,21 +479,22 @@ def _sweep(args) -> int:
     from ._io import check_directory
     from .store import file_sha256
     from .study import load_study
-    from .sweep import load_sweep, load_verify, run_sweep
+    from .sweep import counted, load_sweep, load_verify, run_sweep
 
     study = load_study(args.study)
     if args.figures:
         check_directory(args.figures)  # before any work
     t0 = time.perf_counter()
     reports = []  # the --verify report, computed before the file is written (and stored in it)
+    tally = []  # what this run computed (after --resume: not the cases finished before)
     spec, _, _ = run_sweep(study, args.output, workers=args.workers, scheduler=args.scheduler,
                            dask_local=args.dask_local, resume=args.resume, force=args.force, load=False,
-                           verify=args.verify, on_verify=reports.append)
+                           verify=args.verify, on_verify=reports.append, on_done=tally.append)
     dt = time.perf_counter() - t0
     # what is printed comes from the file's statistics: no per-case array is held here
     head, _, rest = sweep_summary(args.output).partition("\n")
-    print(f"{study.name}: {spec.kind} sweep of {spec.cases} cases over {', '.join(spec.names)} in {dt:.2f} s "
-          f"({spec.cases / dt:.1f} cases/s)")
+    print(f"{study.name}: {spec.kind} sweep of {counted(spec.cases, 'case')} over {', '.join(spec.names)} in "
+          f"{dt:.2f} s: {tally[0].text()}")
     print(rest)
     disagree = 0
     if args.verify is not None:

@@ -449,7 +449,7 @@ def exceedance(values, limit: float, status=None, speed_max=None, confidence: fl
     flutter above the limit, and is refused the same way. ``failed_above`` and ``failed_below`` of the result
     bound what the failed cases can hide.
     """
-    from .sweep import STATUS, STATUSES
+    from .sweep import STATUS, STATUSES, counted
 
     where = "exceedance"
     v = _array(where, "values", values, "m/s")
@@ -476,13 +476,13 @@ def exceedance(values, limit: float, status=None, speed_max=None, confidence: fl
     if np.any(none):
         k = int(np.count_nonzero(none))
         if speed_max is None:
-            raise PipelineError(f"{where}: {k} case{'s' * (k > 1)} with no flutter up to speed_max: give speed_max "
+            raise PipelineError(f"{where}: {counted(k, 'case')} with no flutter up to speed_max: give speed_max "
                                 f"[m/s] to check that it is >= limit = {_show(limit)} m/s")
         top = _per_case(where, "speed_max", speed_max, v.shape)
         short = none & ~(top >= limit)
         if np.any(short):
             worst = float(np.min(top[short]))
-            raise PipelineError(f"{where}: {int(np.count_nonzero(short))} case(s) with no flutter up to speed_max = "
+            raise PipelineError(f"{where}: {counted(int(np.count_nonzero(short)), 'case')} with no flutter up to speed_max = "
                                 f"{_show(worst)} m/s < limit = {_show(limit)} m/s: their flutter speed may lie "
                                 "below the limit; raise [flutter] speed_max above the limit")
     unstable = code == STATUS["unstable below speed_min"]
@@ -490,7 +490,7 @@ def exceedance(values, limit: float, status=None, speed_max=None, confidence: fl
         low = _per_case(where, "speed_min", speed_min, v.shape)
         high = unstable & ~(low <= limit)
         if np.any(high):
-            raise PipelineError(f"{where}: {int(np.count_nonzero(high))} case(s) unstable below speed_min = "
+            raise PipelineError(f"{where}: {counted(int(np.count_nonzero(high)), 'case')} unstable below speed_min = "
                                 f"{_show(float(np.max(low[high])))} m/s > limit = {_show(limit)} m/s: their flutter "
                                 "speed may lie above the limit; lower [flutter] speed_min below the limit")
     failed = int(np.count_nonzero(code == STATUS["failed"]))

@@ -56,7 +56,7 @@ from .errors import OutputError, PipelineError, StudyError, one_line
 from .study import SCHEMA, TABLE_ARRAYS, limits_of, sweep_parameter, sweep_parameters
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
-           "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
+           "SweepTally", "counted", "duration_text", "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
            "nominal_seed", "nominal_analysis", "verify_sweep", "verify_cases", "VerifyReport", "load_statistics",
            "load_verify"]
 
@@ -677,10 +677,11 @@ class VerifyReport:
     def lines(self) -> list:
         """The report as text lines: the summary, then one line per disagreement."""
         took = f" in {self.seconds:.2f} s" if math.isfinite(self.seconds) else ""
-        out = [f"verify: {self.cases.size} cases ({self.fraction:g} of the sweep, seed {VERIFY_SEED}) recomputed by "
-               f"the full path{took}: largest relative difference V_f {self.speed_difference:.2e}, "
-               f"omega_f {self.frequency_difference:.2e}; {len(self.disagreements)} disagree (status, or more than "
-               f"{VERIFY_TOL:g})"]
+        n = len(self.disagreements)
+        out = [f"verify: {counted(self.cases.size, 'case')} ({self.fraction:g} of the sweep, seed {VERIFY_SEED}) "
+               f"recomputed by the full path{took}: largest relative difference V_f {self.speed_difference:.2e}, "
+               f"omega_f {self.frequency_difference:.2e}; {n} disagree{'s' if n == 1 else ''} (status, or more "
+               f"than {VERIFY_TOL:g})"]
         for d in self.disagreements:
             values = ", ".join(f"{k} = {v:.8g}" for k, v in d["values"].items())
             path = CONTINUATION_PATHS[d["path"]] if 0 <= d["path"] < len(CONTINUATION_PATHS) else "unknown"
@@ -893,28 +894,142 @@ def _chunk_task(base, names, rows, modes, method, speed_min, speed_max, start, c
     return start, out, reasons
 
 
-class _Progress:
-    """A one-line progress bar with rate and ETA on a terminal; silent otherwise."""
+def counted(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless ``n`` is 1: ``counted(1, "case") == "1 case"``, ``counted(0, "flutter
+    case") == "0 flutter cases"``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
-    def __init__(self, total, done, stream, enabled):
+
+def duration_text(seconds: float) -> str:
+    """A duration [s] as a person reads it: ``"6.2 ms"``, ``"310 ms"``, ``"2.9 s"``, ``"45 s"``, ``"12 min 5 s"``,
+    ``"1 h 12 min"``, ``"50 d 7 h"`` (the two largest units, the second rounded; a zero second unit left out);
+    ``"?"`` when not finite."""
+    if not math.isfinite(seconds):
+        return "?"
+    seconds = max(0.0, float(seconds))
+    if seconds < 0.00995:
+        return f"{1e3 * seconds:.2g} ms"
+    if seconds < 0.9995:
+        return f"{round(1e3 * seconds)} ms"
+    if seconds < 9.95:
+        return f"{seconds:.2g} s"
+    units = ((86400, "d"), (3600, "h"), (60, "min"), (1, "s"))
+    for (big, name), (small, small_name) in zip(units, units[1:]):
+        n = round(seconds / small)  # in the smaller unit, rounded
+        if n * small >= big:
+            a, b = divmod(n, big // small)
+            return f"{a} {name}" + (f" {b} {small_name}" if b else "")
+    return f"{round(seconds)} s"
+
+
+def _rate_text(cases: int, seconds: float) -> str:
+    """The rate of ``cases`` computed in ``seconds``: ``"41.3 cases/s"``, or the time a case below 1 case/s."""
+    if cases <= 0 or not seconds > 0:
+        return "no rate"
+    rate = cases / seconds
+    return f"{rate:.1f} cases/s" if rate >= 1.0 else f"{duration_text(seconds / cases)} a case"
+
+
+#: a sweep whose first estimate (:class:`_Progress`) is longer than this [s] says so in one warning: a day
+LONG_SWEEP = 86400.0
+
+
+@dataclass(frozen=True)
+class SweepTally:
+    """What one :func:`run_sweep` computed, for its report.
+
+    Attributes
+    ----------
+    cases : int
+        Cases of the sweep [-].
+    before : int
+        Cases finished before this run, read from the checkpoint of an interrupted one (``--resume``) [-].
+    computed : int
+        Cases computed by this run [-].
+    seconds : float
+        Wall time of computing them [s] (the file's assembly and statistics not included).
+    """
+
+    cases: int
+    before: int
+    computed: int
+    seconds: float
+
+    def text(self) -> str:
+        """One clause: ``"3000 cases computed in 73.20 s (41.0 cases/s)"``, after a resume ``"1000 cases computed
+        in this run in 24.10 s (41.5 cases/s); 2000 done before the interruption (the checkpoint's)"``."""
+        if not self.computed:
+            return f"none computed in this run: all {counted(self.cases, 'case')} done before (the checkpoint's)"
+        done = (f"{counted(self.computed, 'case')} computed{' in this run' if self.before else ''} in "
+                f"{self.seconds:.2f} s ({_rate_text(self.computed, self.seconds)})")
+        if self.before:
+            done += f"; {self.before} done before the interruption (the checkpoint's)"
+        return done
+
+
+class _Progress:
+    """The progress of a running sweep: the time left, a one-line bar on a terminal (silent otherwise), and one
+    warning when the sweep will take longer than :data:`LONG_SWEEP`.
+
+    The time left is estimated from the cases timed in warm workers (:meth:`timed`: the tasks a worker process
+    ran after its first), ``cases left x mean time a case / workers``, once they cover :data:`PILOT_CHUNK` cases.
+    Before that there is no estimate ("ETA ?"): what a case costs depends on the study (modes, method, segments,
+    panels), from a millisecond to minutes, and a worker's first task also pays its start-up (imports, compiled
+    kernels, casadi functions, the nominal flutter point that seeds continuation): 0.9 to 1.4 s for 8 three-mode
+    Goland cases against 6.5 to 11.5 ms a case later (two runs, ``--workers 1`` on the shared 2-core machine), an
+    estimate 12 to 18 times too long. A task also has a fixed cost of about 10 ms, so the one-case task that
+    follows (sized from the first) gives 2 to 3 times too long, the first 8 warm cases 1.4 to 1.7 times. The
+    first estimate therefore exists a fraction of a second after a worker's first task is back (in a pool the
+    warm tasks are :data:`PILOT_CHUNK` cases already), and that is where a long sweep is told of."""
+
+    def __init__(self, total, done, stream, enabled, sizer):
         import time
 
-        self.total, self.done, self.stream, self.enabled = total, done, stream, enabled
+        self.total, self.done, self.stream, self.enabled, self.sizer = total, done, stream, enabled, sizer
         self.t0, self.start_done, self._time = time.perf_counter(), done, time.perf_counter
+        self.warm_cases, self.warm_seconds = 0, 0.0  # cases timed in warm workers, and their time [s]
+        self.told = False  # whether the first estimate has been looked at
+
+    def timed(self, cases: int, seconds: float, warm: bool) -> None:
+        """A task of ``cases`` cases took ``seconds`` [s] in its worker; ``warm``: not the worker's first."""
+        if warm and cases > 0:
+            self.warm_cases += cases
+            self.warm_seconds += seconds
+
+    def left(self) -> float:
+        """The estimated time left [s]; NaN before the warm tasks cover :data:`PILOT_CHUNK` cases."""
+        if self.warm_cases < min(PILOT_CHUNK, self.total - self.start_done):
+            return math.nan
+        return (self.total - self.done) * (self.warm_seconds / self.warm_cases) / max(1, self.sizer.workers)
 
     def update(self, k):
         self.done += k
+        left = self.left()
+        if not self.told and math.isfinite(left):
+            self.told = True
+            if left > LONG_SWEEP:
+                self._warn_long(left)
         if not self.enabled:
             return
         dt = max(self._time() - self.t0, 1e-9)
-        rate = (self.done - self.start_done) / dt
-        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
         width = 30
         fill = int(width * self.done / max(self.total, 1))
-        eta_s = f"{eta:5.0f} s" if math.isfinite(eta) else "    ? s"
-        self.stream.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} cases, "
-                          f"{rate:7.1f} cases/s, ETA {eta_s}")
+        self.stream.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {self.done}/{counted(self.total, 'case')}, "
+                          f"{_rate_text(self.done - self.start_done, dt)}, ETA {duration_text(left)}   ")
         self.stream.flush()
+
+    def _warn_long(self, left: float) -> None:
+        import logging
+
+        workers = max(1, self.sizer.workers)
+        if self.enabled:
+            self.stream.write("\n")  # off the bar's line
+        logging.getLogger("aeromodal").warning(
+            "this sweep will take about %s: %s left at %s a case on %s (timed after each worker's first task); "
+            "fewer cases ([sweep] samples, a coarser grid) or more workers (--workers, or a Dask cluster with "
+            "--scheduler) make it shorter, and Ctrl-C keeps the finished cases for --resume",
+            duration_text(left), counted(self.total - self.done, "case"),
+            duration_text(self.warm_seconds / self.warm_cases), counted(workers, "worker"))
 
     def close(self):
         if self.enabled:
@@ -1172,13 +1287,17 @@ class _ChunkSizer:
 class _Tasks:
     """The tasks of a sweep, made one at a time as the executor asks for them (so that only the chunks in flight
     are in memory): the cases of ``ranges`` (``[(start, stop), ...]``, the ones without a finished chunk) cut into
-    chunks by ``sizer``; ``make(start, stop)`` is the task of the cases ``start .. stop - 1``."""
+    chunks by ``sizer``; ``make(start, stop)`` is the task of the cases ``start .. stop - 1``. Each task's time
+    goes to ``sizer`` and to ``progress`` (a :class:`_Progress`, optional)."""
 
-    def __init__(self, ranges, sizer: _ChunkSizer, make):
-        self.ranges, self.sizer, self.make = list(ranges), sizer, make
+    def __init__(self, ranges, sizer: _ChunkSizer, make, progress=None):
+        self.ranges, self.sizer, self.make, self.progress = list(ranges), sizer, make, progress
 
-    def observe(self, cases: int, seconds: float) -> None:
+    def observe(self, cases: int, seconds: float, warm: bool = False) -> None:
+        """A task of ``cases`` cases took ``seconds`` [s]; ``warm``: its worker had run a task before."""
         self.sizer.observe(cases, seconds)
+        if self.progress is not None:
+            self.progress.timed(cases, seconds, warm)
 
     def __iter__(self):
         unassigned = sum(b - a for a, b in self.ranges)
@@ -1190,13 +1309,22 @@ class _Tasks:
                 unassigned -= n
 
 
+#: tasks this process has run (:func:`_timed_chunk_task`): the first one also pays the process's start-up
+_TASKS_RUN = 0
+
+
 def _timed_chunk_task(*task):
-    """:func:`_chunk_task` and the time it took [s] (for :class:`_ChunkSizer`)."""
+    """``(seconds, warm, result)``: :func:`_chunk_task`'s result, the time it took [s] (for :class:`_ChunkSizer`
+    and :class:`_Progress`) and whether this process had run a task before (its first pays the start-up)."""
     import time
 
+    global _TASKS_RUN
+    warm = _TASKS_RUN > 0
     t0 = time.perf_counter()
     result = _chunk_task(*task)
-    return time.perf_counter() - t0, result
+    seconds = time.perf_counter() - t0
+    _TASKS_RUN += 1
+    return seconds, warm, result
 
 
 def _gaps(done, cases: int) -> list:
@@ -1213,7 +1341,7 @@ def _gaps(done, cases: int) -> list:
 
 def run_sweep(study, output, workers: int | None = None, scheduler: str | None = None, dask_local: bool = False,
               resume: bool = False, force: bool = False, chunk: int | None = None, progress=None, load: bool = True,
-              verify: float | None = None, on_verify=None, _stop_after=None):
+              verify: float | None = None, on_verify=None, on_done=None, _stop_after=None):
     """Run every case of ``study``'s sweep; write ``output`` (HDF5) in case order; return the final arrays.
 
     Parameters
@@ -1248,6 +1376,9 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
         (:func:`verify_sweep`'s check, on the checkpoint) and store the report in the file (``/verify``).
     on_verify : callable, optional
         Called with the :class:`VerifyReport` before the file is written (the CLI prints it).
+    on_done : callable, optional
+        Called with a :class:`SweepTally` (the cases computed by this run, those finished before it, and the
+        time) when every case is done, before the file is written (the CLI reports it).
 
     Returns
     -------
@@ -1263,6 +1394,7 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
     """
     import os
     import sys
+    import time
 
     from ._io import check_target
     from .results import input_digest
@@ -1285,6 +1417,8 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
               "cases": spec.cases, "parameters": list(spec.names), "kind": spec.kind}
     if resume and out.is_file() and part.exists():
         if _finished_before(out, part, header):  # killed after writing the result, before removing the checkpoint
+            if on_done is not None:
+                on_done(SweepTally(spec.cases, spec.cases, 0, 0.0))
             return _returned(spec, out, load)
     check_target(out, force, inputs=[study.path, *study.included])
     if os.path.lexists(part) and not resume:
@@ -1308,11 +1442,12 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
 
     opts = chain_options(study)  # the study's [flutter] options, read where aeromodal flutter reads them
     modes, method, vmin, vmax = opts["modes"], opts["method"], opts["speed_min"], opts["speed_max"]
-    bar = _Progress(spec.cases, count, sys.stderr,
-                    sys.stderr.isatty() if progress is None else progress)
     executor = "dask" if scheduler or dask_local else "local" if workers > 1 else "process"
-    tasks = _Tasks(_gaps(done, spec.cases), _ChunkSizer(chunk, workers, executor),
-                   lambda a, b: (base, spec.names, spec.rows(a, b), modes, method, vmin, vmax, a))
+    sizer = _ChunkSizer(chunk, workers, executor)
+    before = count
+    bar = _Progress(spec.cases, count, sys.stderr, sys.stderr.isatty() if progress is None else progress, sizer)
+    tasks = _Tasks(_gaps(done, spec.cases), sizer,
+                   lambda a, b: (base, spec.names, spec.rows(a, b), modes, method, vmin, vmax, a), bar)
 
     def record(start, records, reasons):
         ck.record(start, records, reasons)
@@ -1322,7 +1457,7 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
 
     def stopped(why, status=2):
         bar.close()
-        return SweepInterrupted(f"sweep {why} after {count} of {spec.cases} cases; the checkpoint {part.name} keeps "
+        return SweepInterrupted(f"sweep {why} after {count} of {counted(spec.cases, 'case')}; the checkpoint {part.name} keeps "
                                 "them: run again with --resume", status)
 
     lost = _lost_worker_errors(scheduler or dask_local)
@@ -1339,6 +1474,8 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
             ck.remove()
         raise
     bar.close()
+    if on_done is not None:
+        on_done(SweepTally(spec.cases, before, count - before, time.perf_counter() - bar.t0))
     report = None
     if verify is not None:
         report = _verify_chunks(study, spec, ck.chunks(spec.cases), verify)
@@ -1538,8 +1675,8 @@ def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
 
     def handle(timed):
         nonlocal count
-        seconds, result = timed
-        tasks.observe(len(result[2]), seconds)
+        seconds, warm, result = timed
+        tasks.observe(len(result[2]), seconds, warm)
         record(*result)
         count += 1
         if stop_after is not None and count >= stop_after:
@@ -1938,7 +2075,7 @@ def _speed_max(study, f, status, sample: int):
     vdiv = f["divergence_speed"][:sample]
     unknown = int(np.count_nonzero(none & ~np.isfinite(vdiv)))
     if unknown:
-        return None, (f"{unknown} case{'s' * (unknown > 1)} without flutter up to a default speed_max and without "
+        return None, (f"{counted(unknown, 'case')} without flutter up to a default speed_max and without "
                       f"divergence (speed_max = {SPEED_MAX_FACTOR:g} max(omega_n) b, not in the file): whether their "
                       "flutter speed lies below limit_speed is unknown; give [flutter] speed_max >= limit_speed")
     return SPEED_MAX_FACTOR * vdiv, None
@@ -1955,7 +2092,7 @@ def _speed_min(study, status):
         return float(low), None
     unstable = int(np.count_nonzero(status == STATUS["unstable below speed_min"]))
     if unstable and (study.tables.get("aerodynamics") or {}).get("model") == "dlm":
-        return None, (f"{unstable} case{'s' * (unstable > 1)} unstable below the doublet lattice's default speed_min "
+        return None, (f"{counted(unstable, 'case')} unstable below the doublet lattice's default speed_min "
                       "(aero.dlm.resolved_speed, not in the file): whether their flutter speed lies below "
                       "limit_speed is unknown; give [flutter] speed_min <= limit_speed")
     return None, None
@@ -2027,7 +2164,8 @@ def _statistics(g, f, study, spec) -> None:
         every = int(cases - counts[STATUS["flutter"]])
         for column in ("flutter_speed", "flutter_frequency"):
             if every:
-                why = (f"{every} of {cases} cases of the design have no flutter point ("
+                why = (f"{every} of {counted(cases, 'case')} of the design {'has' if every == 1 else 'have'} no "
+                       "flutter point ("
                        + ", ".join(f"{int(n)} {name}" for name, n in zip(STATUSES, counts) if n and name != "flutter")
                        + "): Sobol' indices need the output of every case; narrow the distributions or widen the "
                        "speed range")

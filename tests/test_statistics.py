@@ -187,7 +187,7 @@ def test_exceedance_without_status_takes_every_value_as_a_flutter_speed():
 @pytest.mark.parametrize("kwargs, text", [
     (dict(values=[140.0, np.nan], limit=130.0, status=[0, 1]), "give speed_max"),
     (dict(values=[140.0, np.nan], limit=130.0, status=[0, 1], speed_max=120.0), "speed_max = 120.0 m/s < limit"),
-    (dict(values=[140.0, np.nan], limit=130.0, status=[0, 1], speed_max=[300.0, 125.0]), "1 case(s)"),
+    (dict(values=[140.0, np.nan], limit=130.0, status=[0, 1], speed_max=[300.0, 125.0]), "1 case with no flutter"),
     (dict(values=[140.0, np.nan], limit=130.0), "without a finite flutter speed"),
     (dict(values=[140.0, np.nan], limit=130.0, status=[0, 0]), "1 flutter case without"),
     (dict(values=[140.0, 1.0], limit=130.0, status=[0, 7]), "status codes 7"),
@@ -444,7 +444,7 @@ def test_a_case_unstable_below_a_speed_min_above_the_limit_is_undecidable():
     counting it below would be a guess (review, issue 12: speed_min 160, limit 100 gave P = 1)."""
     v = np.array([120.0, np.nan])
     status = np.array([0, 2])
-    with pytest.raises(PipelineError, match=r"1 case\(s\) unstable below speed_min = 160.0 m/s > limit = 100.0 m/s") as info:
+    with pytest.raises(PipelineError, match=r"1 case unstable below speed_min = 160.0 m/s > limit = 100.0 m/s") as info:
         exceedance(v, 100.0, status, speed_min=160.0)
     assert "\n" not in str(info.value)
     assert exceedance(v, 130.0, status, speed_min=60.0).below == 2  # below a lower speed_min: below the limit

@@ -1,0 +1,159 @@
+"""What ``aeromodal sweep`` and ``aeromodal show`` say: the cases a run computed and their rate (after
+``--resume`` not the ones finished before), the time left as a person reads it and one warning for a sweep
+longer than a day, counts in the singular for one, and the refusal of distribution parameters outside a key's
+plausibility limits. Small Goland sweeps (data/goland_1945.toml, 3 modes)."""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+import re
+
+import numpy as np
+import pytest
+
+from pipelines import load_study
+from pipelines.cli import main
+from pipelines.sweep import (SweepInterrupted, SweepTally, VerifyReport, _ChunkSizer, _Progress, duration_text,
+                             run_sweep)
+
+BASE = 'include = "goland_1945.toml"\n[flutter]\nmodes = 3\n'
+
+RANDOM = BASE + """[sweep]
+kind = "random"
+samples = {n}
+seed = 7
+[sweep.parameters]
+GJ = {{ distribution = "normal", mean = 9.876e5, std = 4.0e4 }}
+"""
+
+
+def write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def cli(capsys, *argv):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+# ------------------------------------------------------------------------------------------- the report
+def test_after_resume_the_report_gives_the_cases_of_this_run_and_their_rate(tmp_path, capsys):
+    path = write(tmp_path, RANDOM.format(n=12))
+    out = tmp_path / "o.h5"
+    with pytest.raises(SweepInterrupted):  # the first chunk of 5 cases, then a simulated Ctrl-C
+        run_sweep(load_study(path), out, workers=1, chunk=5, progress=False, _stop_after=1)
+    rc, text, _ = cli(capsys, "sweep", path, "-o", out, "--workers", 1, "--resume")
+    assert rc == 0
+    head = text.splitlines()[0]
+    m = re.fullmatch(r"goland_1945: random sweep of 12 cases over GJ in [0-9.]+ s: 7 cases computed in this run in "
+                     r"(?P<s>[0-9.]+) s \((?P<rate>[0-9.]+) cases/s\); 5 done before the interruption "
+                     r"\(the checkpoint's\)", head)
+    assert m, head
+    seconds, rate = float(m["s"]), float(m["rate"])
+    # the rate of the 7 cases of this run (not of the 12), to the printed precision of both numbers
+    assert 7 / (seconds + 0.005) - 0.05 <= rate <= 7 / max(seconds - 0.005, 1e-9) + 0.05, (seconds, rate)
+    rc, text, _ = cli(capsys, "sweep", path, "-o", tmp_path / "fresh.h5", "--workers", 1)
+    assert rc == 0 and ": 12 cases computed in " in text.splitlines()[0] and "this run" not in text
+
+
+def test_the_tally_of_a_run_that_found_every_case_done():
+    assert SweepTally(12, 12, 0, 0.0).text() == "none computed in this run: all 12 cases done before (the checkpoint's)"
+    assert SweepTally(1, 0, 1, 0.5).text() == "1 case computed in 0.50 s (2.0 cases/s)"
+    assert SweepTally(3, 0, 3, 6.0).text() == "3 cases computed in 6.00 s (2 s a case)"
+
+
+# ----------------------------------------------------------------------------------------- time left
+@pytest.mark.parametrize("seconds, text", [
+    (45, "45 s"), (725, "12 min 5 s"), (4320, "1 h 12 min"), (3600, "1 h"),
+    (4344041, "50 d 7 h"),  # the ETA the progress bar printed in seconds: 50 d 6 h 40 min 41 s
+    (59.6, "1 min"), (86399.9, "1 d"),  # rounded into the next unit
+    (2.93, "2.9 s"), (0.0062, "6.2 ms"), (0.31, "310 ms"), (math.inf, "?"), (math.nan, "?"),
+])
+def test_durations_read_in_days_hours_minutes_and_seconds(seconds, text):
+    assert duration_text(seconds) == text
+
+
+def _bar_line(stream) -> str:
+    return stream.getvalue().rsplit("\r", 1)[-1]
+
+
+def test_the_bar_has_no_eta_before_warm_tasks_cover_a_pilot_chunk_and_then_one(caplog):
+    stream = io.StringIO()
+    bar = _Progress(10_000, 0, stream, True, _ChunkSizer(None, 2, "local"))
+    bar.timed(8, 5.0, warm=False)  # a worker's first task: start-up included, not an estimate
+    bar.update(8)
+    assert "8/10000 cases" in _bar_line(stream) and "ETA ?" in _bar_line(stream)
+    bar.timed(4, 0.4, warm=True)
+    bar.update(4)
+    assert "ETA ?" in _bar_line(stream)  # 4 warm cases: fewer than PILOT_CHUNK
+    bar.timed(4, 0.4, warm=True)
+    bar.update(4)
+    # 0.1 s a case on 2 workers, 9984 cases left: 499.2 s
+    assert "16/10000 cases" in _bar_line(stream) and "ETA 8 min 19 s" in _bar_line(stream)
+    assert not caplog.records
+
+
+def test_a_sweep_longer_than_a_day_says_so_once_at_its_first_estimate(caplog):
+    caplog.set_level(logging.WARNING, logger="aeromodal")
+    bar = _Progress(2_000_000, 0, io.StringIO(), False, _ChunkSizer(None, 1, "process"))
+    bar.timed(8, 8.0, warm=False)
+    bar.update(8)
+    assert not caplog.records
+    bar.timed(8, 0.8, warm=True)
+    bar.update(8)
+    # 1999984 cases left at 0.1 s a case on 1 worker: 199998.4 s = 55.6 h
+    assert [r.getMessage().split(":")[0] for r in caplog.records] == ["this sweep will take about 2 d 8 h"]
+    message = caplog.records[0].getMessage()
+    assert "1999984 cases left at 100 ms a case on 1 worker" in message and "--scheduler" in message
+    assert "samples" in message and "--resume" in message and "\n" not in message
+    bar.timed(100, 10.0, warm=True)
+    bar.update(100)
+    assert len(caplog.records) == 1
+    caplog.clear()
+    short = _Progress(800_000, 0, io.StringIO(), False, _ChunkSizer(None, 1, "process"))
+    short.timed(8, 0.8, warm=True)
+    short.update(8)  # 799992 cases at 0.1 s: 22 h
+    assert not caplog.records
+
+
+def test_a_sweep_warns_at_the_first_estimate_of_its_warm_tasks(tmp_path, monkeypatch, caplog):
+    import pipelines.sweep as sw
+
+    monkeypatch.setattr(sw, "LONG_SWEEP", 0.0)  # any estimate is "long": where the first one is made
+    monkeypatch.setattr(sw, "_TASKS_RUN", 0)  # this process has run no task: its first is cold
+    caplog.set_level(logging.WARNING, logger="aeromodal")
+    run_sweep(load_study(write(tmp_path, RANDOM.format(n=20))), tmp_path / "o.h5", workers=1, chunk=4,
+              progress=False, load=False)
+    long = [r.getMessage() for r in caplog.records if "this sweep will take" in r.getMessage()]
+    # tasks of 4: the first cold, the next two warm cover 8 cases; 8 left then
+    assert len(long) == 1 and ": 8 cases left at " in long[0], long
+
+
+# --------------------------------------------------------------------------------------------- counts
+def test_one_case_is_one_case(tmp_path, capsys):
+    grid = write(tmp_path, BASE + '[sweep]\nkind = "grid"\n[sweep.parameters]\ndensity = { values = [1.225] }\n',
+                 "g.toml")
+    rc, text, _ = cli(capsys, "sweep", grid, "-o", tmp_path / "g.h5", "--workers", 1)
+    assert rc == 0 and "grid sweep of 1 case over density in " in text and ": 1 case computed in " in text
+    rc, shown, _ = cli(capsys, "show", tmp_path / "g.h5")
+    assert shown.startswith("grid sweep of 1 case over density (format 4)")
+    one = write(tmp_path, RANDOM.format(n=1).replace("seed = 7\n", "seed = 7\nlimit_speed = 130.0\n"), "r.toml")
+    rc, text, _ = cli(capsys, "sweep", one, "-o", tmp_path / "r.h5", "--workers", 1, "--verify", 1)
+    assert rc == 0
+    for fragment in ("random sweep of 1 case over GJ", "over every case (1 case):", "over 1 flutter case (",
+                     "0 of 1 case, 0 failed left out", "verify: 1 case (1 of the sweep"):
+        assert fragment in text, (fragment, text)
+    assert not re.search(r"\b1 (cases|flutter cases|disagree)\b", text), text
+
+
+def test_one_disagreement_disagrees():
+    d = {"case": 3, "values": {"GJ": 1.0e6}, "path": 1,
+         "sweep": {"status": 0, "flutter_speed": 130.0, "flutter_frequency": 70.0},
+         "full": {"status": 0, "flutter_speed": 131.0, "flutter_frequency": 70.0}}
+    line = VerifyReport(0.5, np.array([3]), 0.0077, 0.0, (d,), 0.1).lines()[0]
+    assert "; 1 disagrees (status" in line and "verify: 1 case (0.5 of the sweep" in line
