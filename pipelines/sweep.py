@@ -381,7 +381,16 @@ def _grid_axis(fname, name, p):
     return np.linspace(start, stop, num)
 
 
+#: a random parameter's distribution keeps its central part within its key's plausibility limits: normal
+#: ``mean -+ PLAUSIBLE_SPREAD std``, lognormal ``median exp(-+ PLAUSIBLE_SPREAD sigma)`` (3: 0.27 % of a normal's
+#: draws lie beyond, and fail by those limits); a uniform's low and high lie within them
+PLAUSIBLE_SPREAD = 3.0
+
+
 def _distribution(fname, name, p):
+    """``(kind, a, b)`` of a ``[sweep.parameters]`` distribution table (:func:`pipelines.statistics.parse_distribution`)
+    within the parameter's plausibility limits: its location (mean, median; uniform: low and high) and its spread
+    (:data:`PLAUSIBLE_SPREAD`); a one-line :class:`StudyError` otherwise."""
     from .statistics import parse_distribution
 
     dist, a, b = parse_distribution(f"{fname}: [sweep.parameters]", name, p, StudyError, UNITS[name])
@@ -389,7 +398,35 @@ def _distribution(fname, name, p):
     _plausible(fname, name, a_key, a)  # the location: mean, median; uniform: low and high
     if dist == "uniform":
         _plausible(fname, name, b_key, b)
+    else:
+        _plausible_spread(fname, name, dist, a, b)
     return dist, a, b
+
+
+def _plausible_spread(fname, name, dist, a, b) -> None:
+    """A one-line :class:`StudyError` when a normal ``(mean a, std b)`` or lognormal ``(median a, sigma b)``
+    reaches beyond the plausibility limits of ``name`` within :data:`PLAUSIBLE_SPREAD` standard deviations,
+    naming the largest std or sigma that does not (its location ``a`` already lies within them)."""
+    limit = limits_of(_spec(name))
+    if limit is None:
+        return
+    (lo, hi), why = limit
+    k, unit = PLAUSIBLE_SPREAD, UNITS[name]
+    if dist == "normal":
+        low, high = a - k * b, a + k * b
+        top = min(a - lo, hi - a) / k
+        span, key = f"mean -+ {k:g} std = {low:g} .. {high:g}", "std"
+    else:  # lognormal: ln p normal (ln median, sigma)
+        low, high = a * _exp(-k * b), a * _exp(k * b)
+        top = min(math.log(a / lo) if lo > 0 else math.inf, math.log(hi / a)) / k
+        span, key = f"median exp(-+ {k:g} sigma) = {low:g} .. {high:g}", "sigma"
+    if lo <= low and high <= hi:
+        return
+    step = 10.0 ** (math.floor(math.log10(top)) - 2) if top > 0 else 1.0
+    top = math.floor(top / step) * step  # 3 digits, rounded down: the value named is accepted
+    raise StudyError(f"{fname}: [sweep.parameters] {name}.{key} = {b!r}: {span} [{unit}] reaches beyond the "
+                     f"plausible range {lo:g} to {hi:g} [{unit}] ({why}), and the cases there fail; need {key} <= "
+                     f"{top:.3g} for this {'mean' if dist == 'normal' else 'median'}")
 
 
 # ----------------------------------------------------------------------------------------- evaluating cases

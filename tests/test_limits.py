@@ -190,17 +190,22 @@ def test_grid_values_respect_the_keys_limits(tmp_path, parameter):
 
 
 def test_sampled_values_outside_the_limits_are_failed_cases_with_the_reason(tmp_path):
-    # sigma = 1000: ln GJ ~ N(ln 9.876e5, 1000), so nearly every draw lies far outside 1e-3..1e12 and some
-    # overflow math.exp (an OverflowError, exit 70, before)
+    # the sweep refuses a distribution that reaches beyond the limits within 3 std, but a draw can lie beyond
+    # them (0.27 % of a normal's lie beyond 3 std): such a case fails with the reason. The draws of lognormal(GJ
+    # 9.876e5, sigma = 1000) by the sweep's generator (seed 3) lie far outside 1e-3..1e12 and some overflow
+    # math.exp (an OverflowError, exit 70, before)
+    from pipelines.sweep import _base_values, _draw
+
     sweep = ('[sweep]\nkind = "random"\nsamples = 40\nseed = 3\n[sweep.parameters]\n'
              'GJ = { distribution = "lognormal", median = 9.876e5, sigma = 1000.0 }\n')
     s = load_study(sweep_study(tmp_path, sweep))
-    spec = sweep_spec(s)
-    gj = spec.values[:, 0]
+    with pytest.raises(StudyError, match="GJ.sigma = 1000.0: .* need sigma <= 4.6 for this median"):
+        sweep_spec(s)
+    gj = _draw(3, 0, 40, (("lognormal", 9.876e5, 1000.0),))[:, 0]
     assert np.isinf(gj).any() and (gj > 1e12).any() and (gj < 1e-3).any()  # the cases the check must catch
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        _, records, reasons = run_sweep(s, tmp_path / "o.h5", workers=1)
+        records, reasons = evaluate_cases(_base_values(s), ("GJ",), gj[:, None], modes=3)
     assert not caught
     outside = (gj < 1e-3) | (gj > 1e12)
     assert (records["status"][outside] == 3).all()

@@ -16,7 +16,7 @@ import pytest
 from pipelines import load_study
 from pipelines.cli import main
 from pipelines.sweep import (SweepInterrupted, SweepTally, VerifyReport, _ChunkSizer, _Progress, duration_text,
-                             run_sweep)
+                             run_sweep, sweep_spec)
 
 BASE = 'include = "goland_1945.toml"\n[flutter]\nmodes = 3\n'
 
@@ -157,3 +157,30 @@ def test_one_disagreement_disagrees():
          "full": {"status": 0, "flutter_speed": 131.0, "flutter_frequency": 70.0}}
     line = VerifyReport(0.5, np.array([3]), 0.0077, 0.0, (d,), 0.1).lines()[0]
     assert "; 1 disagrees (status" in line and "verify: 1 case (0.5 of the sweep" in line
+
+
+# ---------------------------------------------------------------------------------- distribution spreads
+@pytest.mark.parametrize("parameter, fragment, bound", [
+    # ln(1e12 / 9.876e5) / 3 = 4.605 (GJ's limits 1e-3 .. 1e12 N m^2): 4.6, rounded down
+    ('GJ = { distribution = "lognormal", median = 9.876e5, sigma = 1000.0 }',
+     "s.toml: [sweep.parameters] GJ.sigma = 1000.0: median exp(-+ 3 sigma) = 0 .. inf [N m^2] reaches beyond the "
+     "plausible range 0.001 to 1e+12 [N m^2]", "need sigma <= 4.6 for this median"),
+    # (9.876e5 - 1e-3) / 3 = 329200
+    ('GJ = { distribution = "normal", mean = 9.876e5, std = 4.0e5 }',
+     "s.toml: [sweep.parameters] GJ.std = 400000.0: mean -+ 3 std = -212400 .. 2.1876e+06 [N m^2] reaches beyond "
+     "the plausible range 0.001 to 1e+12 [N m^2]", "need std <= 3.29e+05 for this mean"),
+    # density 1e-6 .. 1e3 kg/m^3: min(ln(1.225 / 1e-6), ln(1e3 / 1.225)) / 3 = min(4.678, 2.235): the upper side
+    ('density = { distribution = "lognormal", median = 1.225, sigma = 5.0 }',
+     "[sweep.parameters] density.sigma = 5.0: median exp(-+ 3 sigma)", "need sigma <= 2.23 for this median"),
+])
+def test_a_distribution_reaching_beyond_the_keys_limits_is_one_line_before_any_case(tmp_path, capsys, parameter,
+                                                                                    fragment, bound):
+    path = write(tmp_path, BASE + f'[sweep]\nkind = "random"\nsamples = 8\n[sweep.parameters]\n{parameter}\n')
+    rc, out, err = cli(capsys, "sweep", path, "-o", tmp_path / "o.h5", "--workers", 1)
+    assert rc == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+    assert err.startswith("aeromodal: error: ") and fragment in err and bound in err and "Traceback" not in err
+    assert not (tmp_path / "o.h5").exists() and not (tmp_path / "o.h5.part").exists()
+    key = "sigma" if "sigma" in parameter else "std"
+    named = float(re.search(rf"need {key} <= ([0-9.e+]+) ", err)[1])  # the value the message names is accepted
+    path.write_text(path.read_text().replace(re.search(rf"{key} = [0-9.e+]+", parameter)[0], f"{key} = {named!r}"))
+    assert sweep_spec(load_study(path)).cases == 8

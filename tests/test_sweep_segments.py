@@ -186,8 +186,11 @@ def test_a_non_physical_segment_sample_is_a_failed_case_with_its_index(tmp_path)
 
 
 def test_dotted_parameters_have_their_keys_limits(tmp_path):
-    """A grid value beyond its key's plausibility limits is refused (one line); a random sample beyond them is a
-    failed case, like the plain keys (pipelines.study.limits_of)."""
+    """A grid value beyond its key's plausibility limits is refused (one line), and so is a distribution that
+    reaches beyond them within 3 standard deviations; a sample beyond them (a draw beyond 3 std) is a failed case,
+    like the plain keys (pipelines.study.limits_of)."""
+    from pipelines.sweep import _base_values, evaluate_cases
+
     path = stepped(tmp_path, GRID + '"segments.2.EI" = { values = [1e20] }\n')
     with pytest.raises(StudyError) as exc:
         sweep_spec(load_study(path))
@@ -196,7 +199,9 @@ def test_dotted_parameters_have_their_keys_limits(tmp_path):
     sweep = ('[sweep]\nkind = "random"\nsamples = 1\n[sweep.parameters]\n'
              '"masses.1.mass" = { distribution = "normal", mean = 1e5, std = 1e9 }\n')
     path = stepped(tmp_path, sweep, "r.toml", masses=MASSES)
-    spec, rec, reasons = run_sweep(load_study(path), tmp_path / "r.h5", workers=1, progress=False)
-    v = float(spec.values[0, 0])
-    assert not 0 <= v <= 1e6  # the draw lies outside [0, 1e6] kg (seed 0, case 0)
+    with pytest.raises(StudyError) as exc:
+        sweep_spec(load_study(path))
+    assert "[sweep.parameters] masses.1.mass.std = 1000000000.0: mean -+ 3 std" in str(exc.value)
+    rec, reasons = evaluate_cases(_base_values(load_study(stepped(tmp_path, masses=MASSES))), ("masses.1.mass",),
+                                  np.array([[-2.0e9]]), modes=3)
     assert rec["status"][0] == STATUS["failed"] and "masses.1.mass" in reasons[0] and "plausible range" in reasons[0]

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from pipelines import load_study
+from pipelines import StudyError, load_study
 from pipelines import statistics as st
 from pipelines.store import file_sha256
 from pipelines.sweep import (STATUS, load_statistics, load_sweep, load_verify, run_sweep, sweep_spec,
@@ -289,15 +289,21 @@ def test_fosm_is_linearised_at_the_inputs_means_not_at_the_studys_values(tmp_pat
     assert g["nominal.GJ"] == 1.3e6 and g["nominal.x_alpha"] == pytest.approx(0.18, rel=1e-15)
 
 
-def test_a_wide_lognormal_sobol_design_runs_and_says_why_it_has_no_indices(tmp_path):
-    """A lognormal with sigma = 1000 overflows double precision in its tails: those inputs are inf, their cases
-    fail by the plausibility limits, and the Sobol' indices are stored as unavailable with the reason; the sweep
-    used to stop with an OverflowError (exit 70) and leave its checkpoint behind (review, issue 12)."""
+def test_a_sobol_design_with_failed_cases_runs_and_says_why_it_has_no_indices(tmp_path):
+    """x_alpha up to 0.6 m: the cases with x_alpha > sqrt(I_alpha / m) = 0.492 m (goland_1945.toml) have no
+    positive-definite section and fail; the Sobol' indices are stored as unavailable with the reason. A lognormal
+    with sigma = 1000, which overflows double precision in its tails (the sweep used to stop with an
+    OverflowError, exit 70, leaving its checkpoint), is refused before any case (its plausibility limits)."""
     sweep = ('[sweep]\nkind = "sobol"\nsamples = 16\nseed = 1\n[sweep.parameters]\n'
-             'GJ = { distribution = "lognormal", median = 9.876e5, sigma = 1000.0 }\n'
-             'x_alpha = { distribution = "uniform", low = 0.15, high = 0.22 }\n')
+             'GJ = { distribution = "lognormal", median = 9.876e5, sigma = 0.05 }\n'
+             'x_alpha = { distribution = "uniform", low = 0.15, high = 0.6 }\n')
     st_ = study(tmp_path, sweep)
-    run_sweep(st_, tmp_path / "w.h5", workers=1, progress=False, load=False)
+    _, rec, _ = run_sweep(st_, tmp_path / "w.h5", workers=1, progress=False)
+    assert (rec["status"] == STATUS["failed"]).any()
     g = load_statistics(tmp_path / "w.h5")
     assert g["sobol_flutter_speed"]["available"] == 0 and "failed" in g["sobol_flutter_speed"]["reason"]
     assert not (tmp_path / "w.h5.part").exists()
+    wide = study(tmp_path, sweep.replace("sigma = 0.05", "sigma = 1000.0"), "wide.toml")
+    with pytest.raises(StudyError, match=r"GJ.sigma = 1000.0: .* need sigma <= 4.6 for this median"):
+        run_sweep(wide, tmp_path / "wide.h5", workers=1, progress=False)
+    assert not (tmp_path / "wide.h5.part").exists()
