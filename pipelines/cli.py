@@ -407,7 +407,9 @@ def sweep_summary(path) -> str:
             lines.append(f"    FOSM not available: {fo['reason']}")
         for name in names:
             cells = []
-            if sob is not None and sob["available"]:
+            if sob is not None and sob["available"] and "undefined." + name in sob:  # an input that does not vary
+                cells.append(f"Sobol S1 undefined, ST undefined ({sob['undefined.' + name]})")
+            elif sob is not None and sob["available"]:
                 cells.append(f"Sobol S1 {sob['S1.' + name]:.3f} {_interval(sob['S1.' + name + '_low'], sob['S1.' + name + '_high'], 3)}, "
                              f"ST {sob['ST.' + name]:.3f}")
             if fo["available"]:

@@ -44,7 +44,7 @@ from .errors import PipelineError
 __all__ = ["Summary", "summary", "Exceedance", "exceedance", "exceedance_counts", "saltelli_design",
            "SobolIndices", "sobol_indices", "Fosm", "fosm", "PERCENTILES", "BOOTSTRAP_MAX", "RESAMPLES",
            "LARGE_RESAMPLES", "saltelli_rows",
-           "PROPORTION_METHODS", "input_means", "parse_distribution"]
+           "PROPORTION_METHODS", "input_means", "input_stds", "parse_distribution"]
 
 #: the percentiles :func:`summary` reports by default [%]
 PERCENTILES = (1, 5, 50, 95, 99)
@@ -730,6 +730,8 @@ class SobolIndices:
         Bootstrap resamples [-].
     seed : int
         Seed of the bootstrap [-].
+    undefined : tuple of (str, str)
+        ``(input, reason)`` of each input whose indices are undefined (NaN, intervals too): one that does not vary.
     """
 
     names: tuple
@@ -741,22 +743,25 @@ class SobolIndices:
     confidence: float
     resamples: int
     seed: int
+    undefined: tuple = ()
 
     def as_dict(self) -> dict:
         """Flat ``{name: value}``: ``S1.<input>``, ``S1.<input>_low``, ``S1.<input>_high``, ``ST.<input>``, ...,
-        then ``base_samples``, ``confidence``, ``resamples``, ``seed``, ``interval_method``."""
+        ``undefined.<input>`` (the reason, for each input whose indices are NaN), then ``base_samples``,
+        ``confidence``, ``resamples``, ``seed``, ``interval_method``."""
         out = {}
         for tag, values, intervals in (("S1", self.first, self.first_interval), ("ST", self.total,
                                                                                  self.total_interval)):
             for name, v, (low, high) in zip(self.names, values, intervals):
                 out.update({f"{tag}.{name}": v, f"{tag}.{name}_low": low, f"{tag}.{name}_high": high})
+        out.update({f"undefined.{name}": why for name, why in self.undefined})
         out.update(base_samples=self.base_samples, confidence=self.confidence, resamples=self.resamples,
                    seed=self.seed, interval_method="percentile bootstrap")
         return out
 
 
 def sobol_indices(outputs, d: int, base_samples: int, names=None, confidence: float = 0.95,
-                  resamples: int = 999, seed: int = 0) -> SobolIndices:
+                  resamples: int = 999, seed: int = 0, constant=()) -> SobolIndices:
     """First- and total-order Sobol' indices from the outputs of a :func:`saltelli_design`.
 
     Parameters
@@ -775,6 +780,11 @@ def sobol_indices(outputs, d: int, base_samples: int, names=None, confidence: fl
         Bootstrap resamples [-], at least 100.
     seed : int
         Seed of the bootstrap's generator [-].
+    constant : sequence of str
+        The inputs (of ``names``) that do not vary: a distribution of standard deviation 0
+        (:func:`input_stds`). Their indices and intervals are NaN, with the reason in ``undefined``: the
+        estimators give 0 (their A_B^(i) rows are the A rows), which would read as "no influence" when their
+        influence was not sampled at all.
 
     Returns
     -------
@@ -816,6 +826,12 @@ def sobol_indices(outputs, d: int, base_samples: int, names=None, confidence: fl
     names = tuple(str(s) for s in names)
     if len(names) != d:
         raise PipelineError(f"{where}: {len(names)} names for d = {d} inputs")
+    if isinstance(constant, str) or not hasattr(constant, "__iter__"):
+        raise TypeError(f"{where}: constant must be a sequence of input names, got {type(constant).__name__}")
+    constant = {str(c) for c in constant}
+    if not constant <= set(names):
+        raise PipelineError(f"{where}: constant = {sorted(constant - set(names))!r}: not among the inputs "
+                            f"{', '.join(names)}")
     confidence = _confidence(where, confidence)
     resamples = _whole(where, "resamples", resamples, 100)
     seed = _whole(where, "seed", seed, 0)
@@ -832,9 +848,13 @@ def sobol_indices(outputs, d: int, base_samples: int, names=None, confidence: fl
                               method="percentile", confidence_level=confidence,
                               batch=max(1, min(resamples, _RESAMPLE_BUDGET // n)), rng=np.random.default_rng(seed))
     low, high = (np.atleast_1d(v) for v in res.confidence_interval)
+    off = np.array([name in constant for name in names] * 2)  # S1 then ST of each input
+    point, low, high = (np.where(off, np.nan, a) for a in (point, low, high))
     pairs = tuple((float(a), float(b)) for a, b in zip(low, high))
+    undefined = tuple((name, f"{name} does not vary, standard deviation 0: its influence is not sampled")
+                      for name in names if name in constant)
     return SobolIndices(names, tuple(map(float, point[:d])), tuple(map(float, point[d:])), pairs[:d], pairs[d:],
-                        n, confidence, resamples, seed)
+                        n, confidence, resamples, seed, undefined)
 
 
 # ------------------------------------------------------------------------------------------------ FOSM
@@ -878,6 +898,18 @@ class Fosm:
             out.update({f"share.{name}": sh, f"sigma.{name}": s, f"gradient.{name}": g})
         out["missing"] = ",".join(self.missing)
         return out
+
+
+def input_stds(distributions) -> dict:
+    """``{name: standard deviation}`` [each input's unit] of the ``[sweep.parameters]`` distributions
+    (:meth:`_Marginal.std`); 0 for an input that does not vary (normal std 0, lognormal sigma 0).
+
+    Parameters
+    ----------
+    distributions : mapping
+        ``{name: {"distribution": ..., ...}}`` as the sweep's tables.
+    """
+    return {name: m.std() for name, m in _marginals("input_stds", distributions).items()}
 
 
 def input_means(distributions) -> dict:

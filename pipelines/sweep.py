@@ -2197,6 +2197,7 @@ def _statistics(g, f, study, spec) -> None:
             _result_group(g, "exceedance", None if why else p.as_dict(), why)
         del v
     if spec.kind == "sobol":
+        constant = [n for n, std in st.input_stds(spec.tables).items() if std == 0]  # their indices: undefined
         counts = _counts(f["status"], cases, len(STATUSES))
         every = int(cases - counts[STATUS["flutter"]])
         for column in ("flutter_speed", "flutter_frequency"):
@@ -2209,7 +2210,7 @@ def _statistics(g, f, study, spec) -> None:
                 _result_group(g, f"sobol_{column}", why=why)
                 continue
             r = st.sobol_indices(f[column][()], len(spec.names), spec.base_samples, names=spec.names,
-                                 confidence=confidence, seed=seed)
+                                 confidence=confidence, seed=seed, constant=constant)
             _result_group(g, f"sobol_{column}", r.as_dict())
     opts = chain_options(study)
     # FOSM is linearised at the inputs' means (the study's own values elsewhere), not at the study's values of the
@@ -2229,13 +2230,52 @@ def _statistics(g, f, study, spec) -> None:
         if nominal is not None:
             _result_group(g, f"fosm_{column}", why=nominal)
             continue
-        r = st.fosm(getattr(a.sensitivities, column), spec.tables, getattr(a.result, value))
+        gradient, point = _swept_derivatives(a.sensitivities, column, spec.names, means)
+        r = st.fosm(gradient, spec.tables, getattr(a.result, value))
         s = mc.get(column)
         _result_group(g, f"fosm_{column}", r.as_dict(), units=CASE_COLUMNS[column],
                       monte_carlo_std=s.std if s else math.nan,
                       monte_carlo_std_low=s.std_interval[0] if s else math.nan,
                       monte_carlo_std_high=s.std_interval[1] if s else math.nan,
-                      **{f"nominal.{n}": float(a.sensitivities.values.get(n, math.nan)) for n in spec.names})
+                      **{f"nominal.{n}": v for n, v in point.items()})
+
+
+#: the altitude step [m] of the central difference of the ISA density (:func:`_density_slope`)
+ALTITUDE_STEP = 1.0
+
+
+def _density_slope(altitude: float) -> float:
+    """``drho/dh`` [kg/m^4] of the ISA (:func:`aero.atmosphere.isa`) at ``altitude`` [m], by a central difference of
+    :data:`ALTITUDE_STEP` (one-sided at the model's ends): rho is smooth within a layer (a scale height of 6 to
+    10 km), so the difference is exact to about 1e-8 relative; at a layer boundary it is the mean of the two sides."""
+    from aero.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
+
+    lo, hi = max(MIN_ALTITUDE, altitude - ALTITUDE_STEP), min(MAX_ALTITUDE, altitude + ALTITUDE_STEP)
+    return (isa(hi).density - isa(lo).density) / (hi - lo)
+
+
+def _swept_derivatives(sensitivities, column: str, names, means: dict) -> tuple:
+    """``(gradient, point)``: the derivative of ``column`` (``"flutter_speed"`` [m/s] or ``"flutter_frequency"``
+    [rad/s]) by each swept parameter of ``names`` [per its unit] and the parameter's value where it was taken [its
+    unit], from ``sensitivities`` (:class:`aero.sensitivity.Sensitivities` at the inputs' ``means``).
+
+    The chain names a one-segment wing's keys by their uniform names (``GJ``, ``semi_chord``), which a sweep of a
+    study with one ``[[structure.segments]]`` table calls ``segments.1.GJ``, and the air by its density: an
+    altitude's derivative is ``dV/drho drho/dh`` (:func:`_density_slope` at the mean altitude). A parameter the
+    chain has no derivative for (a doublet-lattice wing's semichord) is NaN."""
+    derivatives, values = getattr(sensitivities, column), sensitivities.values
+    gradient, point = {}, {}
+    for name in names:
+        chain = name if name in derivatives else name[len("segments.1."):] if (
+            name.startswith("segments.1.") and name[len("segments.1."):] in derivatives) else None
+        if chain is not None:
+            gradient[name], point[name] = float(derivatives[chain]), float(values[chain])
+        elif name == "altitude" and "density" in derivatives:
+            h = float(means[name])
+            gradient[name], point[name] = float(derivatives["density"]) * _density_slope(h), h
+        else:
+            gradient[name], point[name] = math.nan, float(means[name])
+    return gradient, point
 
 
 #: the answers a /verify disagreement row holds: the sweep's, the full path's and the dense arbiter's

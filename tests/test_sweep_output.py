@@ -184,3 +184,143 @@ def test_a_distribution_reaching_beyond_the_keys_limits_is_one_line_before_any_c
     named = float(re.search(rf"need {key} <= ([0-9.e+]+) ", err)[1])  # the value the message names is accepted
     path.write_text(path.read_text().replace(re.search(rf"{key} = [0-9.e+]+", parameter)[0], f"{key} = {named!r}"))
     assert sweep_spec(load_study(path)).cases == 8
+
+
+# ------------------------------------------------------------------------------------ Sobol' and FOSM
+def test_an_input_that_does_not_vary_has_undefined_sobol_indices_not_zero():
+    from pipelines.statistics import input_stds, saltelli_design, sobol_indices
+
+    dists = {"x1": {"distribution": "normal", "mean": 1.0, "std": 2.0},
+             "x2": {"distribution": "lognormal", "median": 3.0, "sigma": 0.0},
+             "x3": {"distribution": "uniform", "low": 0.0, "high": 3.0}}
+    assert input_stds(dists) == {"x1": 2.0, "x2": 0.0, "x3": pytest.approx(3.0 / math.sqrt(12), rel=1e-15)}
+    n = 256
+    y = saltelli_design(dists, n, seed=1) @ np.array([1.0, 2.0, 3.0])
+    plain = sobol_indices(y, 3, n, names=tuple(dists), seed=2)
+    assert plain.first[1] == 0.0 and plain.first_interval[1] == (0.0, 0.0)  # what the estimators give
+    s = sobol_indices(y, 3, n, names=tuple(dists), seed=2, constant=("x2",))
+    assert math.isnan(s.first[1]) and math.isnan(s.total[1]) and all(map(math.isnan, s.first_interval[1]))
+    assert (s.first[0], s.total[2], s.first_interval[2]) == (plain.first[0], plain.total[2], plain.first_interval[2])
+    d = s.as_dict()
+    assert math.isnan(d["S1.x2"]) and math.isnan(d["ST.x2_high"])
+    assert d["undefined.x2"] == "x2 does not vary, standard deviation 0: its influence is not sampled"
+    assert "undefined.x1" not in d
+
+
+def test_a_sobol_sweep_says_undefined_for_an_input_that_does_not_vary(tmp_path, capsys):
+    import h5py
+
+    path = write(tmp_path, BASE + '[sweep]\nkind = "sobol"\nsamples = 16\nseed = 3\n[sweep.parameters]\n'
+                 'GJ = { distribution = "normal", mean = 9.876e5, std = 2.0e4 }\n'
+                 'x_alpha = { distribution = "uniform", low = 0.17, high = 0.19 }\n'
+                 'density = { distribution = "normal", mean = 1.225, std = 0.0 }\n')
+    rc, text, _ = cli(capsys, "sweep", path, "-o", tmp_path / "s.h5", "--workers", 1)
+    assert rc == 0
+    with h5py.File(tmp_path / "s.h5", "r") as f:
+        a = f["statistics/sobol_flutter_speed"].attrs
+        assert np.isnan(a["S1.density"]) and np.isnan(a["ST.density_low"]) and np.isfinite(a["S1.GJ"])
+        assert "does not vary" in a["undefined.density"]
+    lines = [line.strip() for line in text.splitlines() if line.strip().startswith("density:")]
+    assert len(lines) == 2 and all(line.startswith("density: Sobol S1 undefined, ST undefined (density does not "
+                                                   "vary") for line in lines), lines
+    assert "S1 0.000 (0 .. 0)" not in text
+
+
+# the Goland wing with a tip store (data/goland_tip_store.toml) as one [[structure.segments]] table: its keys are
+# swept as "segments.1.KEY", which the chain's sensitivities name by the uniform names ("GJ", "semi_chord")
+ONE_SEGMENT = """[study]
+name = "goland_one_segment"
+[[structure.segments]]
+L = 6.096
+EI = 9.773e6
+GJ = 9.876e5
+m = 35.72
+I_alpha = 8.643
+x_alpha = 0.18288
+semi_chord = 0.9144
+elastic_axis = -0.34
+[[structure.masses]]
+y = 6.096
+mass = 21.774912
+x = 0.310896
+I_alpha = 8.173549
+[aerodynamics]
+density = 1.225
+[flutter]
+modes = 3
+[sweep]
+kind = "random"
+samples = 6
+seed = 5
+[sweep.parameters]
+GJ = { distribution = "normal", mean = 9.876e5, std = 2e4 }
+"segments.1.x_alpha" = { distribution = "uniform", low = 0.17, high = 0.19 }
+density = { distribution = "normal", mean = 1.225, std = 0.02 }
+"segments.1.semi_chord" = { distribution = "normal", mean = 0.9144, std = 0.01 }
+"segments.1.elastic_axis" = { distribution = "normal", mean = -0.34, std = 0.01 }
+"masses.1.mass" = { distribution = "normal", mean = 21.77, std = 1.0 }
+"""
+# the same wing and inputs in the uniform form
+UNIFORM = """include = "goland_tip_store.toml"
+[flutter]
+modes = 3
+[sweep]
+kind = "random"
+samples = 6
+seed = 5
+[sweep.parameters]
+GJ = { distribution = "normal", mean = 9.876e5, std = 2e4 }
+x_alpha = { distribution = "uniform", low = 0.17, high = 0.19 }
+density = { distribution = "normal", mean = 1.225, std = 0.02 }
+semi_chord = { distribution = "normal", mean = 0.9144, std = 0.01 }
+elastic_axis = { distribution = "normal", mean = -0.34, std = 0.01 }
+"masses.1.mass" = { distribution = "normal", mean = 21.77, std = 1.0 }
+"""
+
+
+def test_fosm_has_the_derivative_of_a_one_segment_wings_keys(tmp_path, capsys):
+    from pipelines.sweep import load_statistics
+
+    rc, text, _ = cli(capsys, "sweep", write(tmp_path, ONE_SEGMENT, "one.toml"), "-o", tmp_path / "one.h5",
+                      "--workers", 1)
+    assert rc == 0 and "no derivative" not in text, text
+    rc, _, _ = cli(capsys, "sweep", write(tmp_path, UNIFORM, "uniform.toml"), "-o", tmp_path / "uniform.h5",
+                   "--workers", 1)
+    assert rc == 0
+    one, uniform = (load_statistics(tmp_path / f"{n}.h5") for n in ("one", "uniform"))
+    for column in ("flutter_speed", "flutter_frequency"):
+        a, b = one[f"fosm_{column}"], uniform[f"fosm_{column}"]
+        assert a["missing"] == "" == b["missing"]
+        # the same wing written two ways: the same derivatives, to the sensitivities' solver precision
+        for name, twin in (("segments.1.GJ", "GJ"), ("segments.1.x_alpha", "x_alpha"), ("density", "density"),
+                           ("segments.1.semi_chord", "semi_chord"), ("segments.1.elastic_axis", "elastic_axis"),
+                           ("masses.1.mass", "masses.1.mass")):
+            assert a[f"gradient.{name}"] == pytest.approx(b[f"gradient.{twin}"], rel=1e-6), (column, name)
+            assert a[f"nominal.{name}"] == pytest.approx(b[f"nominal.{twin}"], rel=1e-15)
+        assert a["std"] == pytest.approx(b["std"], rel=1e-6)
+
+
+def test_fosm_of_an_altitude_is_the_density_derivative_times_the_isa_slope(tmp_path, capsys):
+    from aero.analysis import analyse
+    from aero.section import Section
+    from modal import CantileverBeam
+    from pipelines.sweep import load_statistics
+
+    sweep = (BASE + '[sweep]\nkind = "random"\nsamples = 6\nseed = 5\n[sweep.parameters]\n'
+             'GJ = { distribution = "normal", mean = 9.876e5, std = 2e4 }\n'
+             'altitude = { distribution = "uniform", low = 0.0, high = 2000.0 }\n')
+    rc, text, _ = cli(capsys, "sweep", write(tmp_path, sweep), "-o", tmp_path / "a.h5", "--workers", 1)
+    assert rc == 0 and "no derivative" not in text, text
+    g = load_statistics(tmp_path / "a.h5")["fosm_flutter_speed"]
+    assert g["missing"] == "" and g["nominal.altitude"] == 1000.0
+    # ISA troposphere (U.S. Standard Atmosphere 1976, a gradient layer): T = T0 + lam h, rho = rho0 (T / T0)^(-g0 /
+    # (R lam) - 1), so drho/dh = rho (-g0 / (R lam) - 1) lam / T; T0 = 288.15 K, lam = -0.0065 K/m,
+    # g0 = 9.80665 m/s^2, R = 287.05287 J/(kg K), rho0 = 101325 / (R T0) kg/m^3
+    t0, lam, g0, r = 288.15, -0.0065, 9.80665, 287.05287
+    t = t0 + lam * 1000.0
+    rho = 101325.0 / (r * t0) * (t / t0) ** (-g0 / (r * lam) - 1.0)
+    slope = rho * (-g0 / (r * lam) - 1.0) * lam / t
+    wing = CantileverBeam(EI=9.773e6, GJ=9.876e5, m=35.72, I_alpha=8.643, x_alpha=0.18288, L=6.096)  # goland_1945
+    a = analyse(wing, Section(0.9144, -0.34, density=rho), modes=3, curves=False, sensitivities=True)
+    assert g["gradient.altitude"] == pytest.approx(a.sensitivities.flutter_speed["density"] * slope, rel=1e-6)
+    assert g["gradient.GJ"] == pytest.approx(a.sensitivities.flutter_speed["GJ"], rel=1e-6)
