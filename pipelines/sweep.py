@@ -1575,20 +1575,32 @@ def _lost_worker_errors(dask: bool) -> tuple:
 def _interrupts_once():
     """While the sweep runs (main thread only): the first Ctrl-C or SIGTERM raises KeyboardInterrupt
     (:class:`_Terminated` for SIGTERM); later ones are ignored, so that a user pressing Ctrl-C again and again
-    cannot break the bounded shutdown that keeps the checkpoint and stops the workers."""
+    cannot break the bounded shutdown that keeps the checkpoint and stops the workers.
+
+    A SIGTERM is passed on as a SIGINT (``signal.raise_signal``), whose handler raises :class:`_Terminated`: a
+    case computed in this process (``--workers 1``) may be inside a CasADi call, which clears an exception raised
+    there (the sweep went on, or stopped with CasADi's RuntimeError, exit 70), and
+    :class:`aero._casadi.DeferredInterrupts` holds a SIGINT back until the call returns."""
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    fired = []
+    first, raised = [], []  # the first signal; whether the interrupt has been raised
 
     def handler(signum, frame):
-        if fired:
+        if raised:
             return
-        fired.append(signum)
-        raise _Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+        if not first:
+            first.append(signum)
+            if signum == signal.SIGTERM:
+                signal.raise_signal(signal.SIGINT)  # raised by the SIGINT handler, which CasADi's calls defer
+                return
+        elif signum != signal.SIGINT:  # a second SIGTERM while the first one's SIGINT is held back
+            return
+        raised.append(signum)
+        raise _Terminated() if first[0] == signal.SIGTERM else KeyboardInterrupt()
 
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
