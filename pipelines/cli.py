@@ -376,8 +376,9 @@ def sweep_summary(path) -> str:
             lines.append(f"  {label}: not available: {s['reason']}")
             continue
         lines.append(f"  {label} [{unit}]: mean {s['mean']:.6g} {_interval(s['mean_low'], s['mean_high'], 6)} +- std "
-                     f"{s['std']:.4g} {_interval(s['std_low'], s['std_high'])} over {counted(s['count'], 'flutter case')} "
-                     f"({s['interval_method']}, {counted(s['resamples'], 'resample')})")
+                     f"{s['std']:.4g} {_interval(s['std_low'], s['std_high'])} over "
+                     f"{counted(s['count'], 'flutter case')} ({s['interval_method']}, "
+                     f"{counted(s['resamples'], 'resample')})")
         ps = sorted((float(k[1:]), k) for k in s if k.startswith("P") and "_" not in k)
         lines.append(f"  {label} [{unit}]: " + ", ".join(
             f"{k} {s[k]:.6g} {_interval(s[k + '_low'], s[k + '_high'], 6)}" for _, k in ps) + " (order statistics)")

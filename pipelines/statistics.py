@@ -482,8 +482,8 @@ def exceedance(values, limit: float, status=None, speed_max=None, confidence: fl
         short = none & ~(top >= limit)
         if np.any(short):
             worst = float(np.min(top[short]))
-            raise PipelineError(f"{where}: {counted(int(np.count_nonzero(short)), 'case')} with no flutter up to speed_max = "
-                                f"{_show(worst)} m/s < limit = {_show(limit)} m/s: their flutter speed may lie "
+            raise PipelineError(f"{where}: {counted(int(np.count_nonzero(short)), 'case')} with no flutter up to "
+                                f"speed_max = {_show(worst)} m/s < limit = {_show(limit)} m/s: their flutter speed may lie "
                                 "below the limit; raise [flutter] speed_max above the limit")
     unstable = code == STATUS["unstable below speed_min"]
     if np.any(unstable) and speed_min is not None:

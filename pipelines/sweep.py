@@ -56,9 +56,9 @@ from .errors import OutputError, PipelineError, StudyError, one_line
 from .study import SCHEMA, TABLE_ARRAYS, limits_of, sweep_parameter, sweep_parameters
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
-           "SweepTally", "counted", "duration_text", "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
+           "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
            "nominal_seed", "nominal_analysis", "verify_sweep", "verify_cases", "VerifyReport", "load_statistics",
-           "load_verify"]
+           "load_verify", "SweepTally", "counted", "duration_text"]
 
 #: the most cases a sweep may have [-], checked before any value is generated. The sweep itself streams (values
 #: drawn per chunk, results checkpointed and assembled chunk by chunk: its memory does not grow with the cases);
@@ -1494,8 +1494,8 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
 
     def stopped(why, status=2):
         bar.close()
-        return SweepInterrupted(f"sweep {why} after {count} of {counted(spec.cases, 'case')}; the checkpoint {part.name} keeps "
-                                "them: run again with --resume", status)
+        return SweepInterrupted(f"sweep {why} after {count} of {counted(spec.cases, 'case')}; the checkpoint "
+                                f"{part.name} keeps them: run again with --resume", status)
 
     lost = _lost_worker_errors(scheduler or dask_local)
     try:
