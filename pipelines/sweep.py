@@ -60,7 +60,7 @@ from .study import SCHEMA, SWEEPABLE, TABLE_ARRAYS, attached_masses, limits_of, 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
            "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
            "nominal_seed", "nominal_analysis", "sweep_gradient", "verify_sweep", "verify_cases", "VerifyReport",
-           "load_statistics", "load_verify"]
+           "load_statistics", "load_verify", "SweepTally", "counted", "duration_text"]
 
 #: the most cases a sweep may have [-], checked before any value is generated. The sweep itself streams (values
 #: drawn per chunk, results checkpointed and assembled chunk by chunk: its memory does not grow with the cases);
@@ -385,7 +385,16 @@ def _grid_axis(fname, name, p):
     return np.linspace(start, stop, num)
 
 
+#: a random parameter's distribution keeps its central part within its key's plausibility limits: normal
+#: ``mean -+ PLAUSIBLE_SPREAD std``, lognormal ``median exp(-+ PLAUSIBLE_SPREAD sigma)`` (3: 0.27 % of a normal's
+#: draws lie beyond, and fail by those limits); a uniform's low and high lie within them
+PLAUSIBLE_SPREAD = 3.0
+
+
 def _distribution(fname, name, p):
+    """``(kind, a, b)`` of a ``[sweep.parameters]`` distribution table (:func:`pipelines.statistics.parse_distribution`)
+    within the parameter's plausibility limits: its location (mean, median; uniform: low and high) and its spread
+    (:data:`PLAUSIBLE_SPREAD`); a one-line :class:`StudyError` otherwise."""
     from .statistics import parse_distribution
 
     dist, a, b = parse_distribution(f"{fname}: [sweep.parameters]", name, p, StudyError, UNITS[name])
@@ -393,7 +402,35 @@ def _distribution(fname, name, p):
     _plausible(fname, name, a_key, a)  # the location: mean, median; uniform: low and high
     if dist == "uniform":
         _plausible(fname, name, b_key, b)
+    else:
+        _plausible_spread(fname, name, dist, a, b)
     return dist, a, b
+
+
+def _plausible_spread(fname, name, dist, a, b) -> None:
+    """A one-line :class:`StudyError` when a normal ``(mean a, std b)`` or lognormal ``(median a, sigma b)``
+    reaches beyond the plausibility limits of ``name`` within :data:`PLAUSIBLE_SPREAD` standard deviations,
+    naming the largest std or sigma that does not (its location ``a`` already lies within them)."""
+    limit = limits_of(_spec(name))
+    if limit is None:
+        return
+    (lo, hi), why = limit
+    k, unit = PLAUSIBLE_SPREAD, UNITS[name]
+    if dist == "normal":
+        low, high = a - k * b, a + k * b
+        top = min(a - lo, hi - a) / k
+        span, key = f"mean -+ {k:g} std = {low:g} .. {high:g}", "std"
+    else:  # lognormal: ln p normal (ln median, sigma)
+        low, high = a * _exp(-k * b), a * _exp(k * b)
+        top = min(math.log(a / lo) if lo > 0 else math.inf, math.log(hi / a)) / k
+        span, key = f"median exp(-+ {k:g} sigma) = {low:g} .. {high:g}", "sigma"
+    if lo <= low and high <= hi:
+        return
+    step = 10.0 ** (math.floor(math.log10(top)) - 2) if top > 0 else 1.0
+    top = math.floor(top / step) * step  # 3 digits, rounded down: the value named is accepted
+    raise StudyError(f"{fname}: [sweep.parameters] {name}.{key} = {b!r}: {span} [{unit}] reaches beyond the "
+                     f"plausible range {lo:g} to {hi:g} [{unit}] ({why}), and the cases there fail; need {key} <= "
+                     f"{top:.3g} for this {'mean' if dist == 'normal' else 'median'}")
 
 
 # ----------------------------------------------------------------------------------------- evaluating cases
@@ -631,8 +668,9 @@ def sweep_gradient(base: dict, names, derivatives) -> dict:
     chain's: a one-segment wing given as ``[[structure.segments]]`` sweeps ``segments.1.KEY``, which the chain
     names ``KEY``; on a stepped wing ``semi_chord`` and ``elastic_axis`` are the ``[aerodynamics]`` defaults, and
     the derivative along a default is the sum of those of the segments that take it (0 when every segment gives
-    its own). A name the chain has no derivative for (``altitude``; a segment length with the doublet lattice) is
-    NaN.
+    its own). The chain's air is its density: an ``altitude``'s derivative is ``d/drho drho/dh`` at the altitude of
+    ``base`` (:func:`_density_slope`). A name the chain has no derivative for (a segment length with the doublet
+    lattice) is NaN.
 
     Parameters
     ----------
@@ -653,8 +691,25 @@ def sweep_gradient(base: dict, names, derivatives) -> dict:
             chain = tuple(f"segments.{s}.{name}" for s, t in enumerate(segments, 1) if name not in t)
         else:
             chain = (name,)
+        if name == "altitude" and "altitude" not in derivatives:
+            out[name] = float(derivatives.get("density", math.nan)) * _density_slope(float(base["altitude"]))
+            continue
         out[name] = math.fsum(float(derivatives.get(c, math.nan)) for c in chain)
     return out
+
+
+#: the altitude step [m] of the central difference of the ISA density (:func:`_density_slope`)
+ALTITUDE_STEP = 1.0
+
+
+def _density_slope(altitude: float) -> float:
+    """``drho/dh`` [kg/m^4] of the ISA (:func:`aero.atmosphere.isa`) at ``altitude`` [m], by a central difference of
+    :data:`ALTITUDE_STEP` (one-sided at the model's ends): rho is smooth within a layer (a scale height of 6 to
+    10 km), so the difference is exact to about 1e-8 relative; at a layer boundary it is the mean of the two sides."""
+    from aero.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
+
+    lo, hi = max(MIN_ALTITUDE, altitude - ALTITUDE_STEP), min(MAX_ALTITUDE, altitude + ALTITUDE_STEP)
+    return (isa(hi).density - isa(lo).density) / (hi - lo)
 
 
 def nominal_seed(base: dict, modes=None, method=None, speed_min=None, speed_max=None):
@@ -718,10 +773,11 @@ class VerifyReport:
     def lines(self) -> list:
         """The report as text lines: the summary, then one line per disagreement."""
         took = f" in {self.seconds:.2f} s" if math.isfinite(self.seconds) else ""
-        out = [f"verify: {self.cases.size} cases ({self.fraction:g} of the sweep, seed {VERIFY_SEED}) recomputed by "
-               f"the full path{took}: largest relative difference V_f {self.speed_difference:.2e}, "
-               f"omega_f {self.frequency_difference:.2e}; {len(self.disagreements)} disagree (status, or more than "
-               f"{VERIFY_TOL:g})"]
+        n = len(self.disagreements)
+        out = [f"verify: {counted(self.cases.size, 'case')} ({self.fraction:g} of the sweep, seed {VERIFY_SEED}) "
+               f"recomputed by the full path{took}: largest relative difference V_f {self.speed_difference:.2e}, "
+               f"omega_f {self.frequency_difference:.2e}; {n} disagree{'s' if n == 1 else ''} (status, or more "
+               f"than {VERIFY_TOL:g})"]
         for d in self.disagreements:
             values = ", ".join(f"{k} = {v:.8g}" for k, v in d["values"].items())
             path = CONTINUATION_PATHS[d["path"]] if 0 <= d["path"] < len(CONTINUATION_PATHS) else "unknown"
@@ -935,28 +991,142 @@ def _chunk_task(base, names, rows, modes, method, speed_min, speed_max, start, c
     return start, out, reasons
 
 
-class _Progress:
-    """A one-line progress bar with rate and ETA on a terminal; silent otherwise."""
+def counted(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless ``n`` is 1: ``counted(1, "case") == "1 case"``, ``counted(0, "flutter
+    case") == "0 flutter cases"``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
-    def __init__(self, total, done, stream, enabled):
+
+def duration_text(seconds: float) -> str:
+    """A duration [s] as a person reads it: ``"6.2 ms"``, ``"310 ms"``, ``"2.9 s"``, ``"45 s"``, ``"12 min 5 s"``,
+    ``"1 h 12 min"``, ``"50 d 7 h"`` (the two largest units, the second rounded; a zero second unit left out);
+    ``"?"`` when not finite."""
+    if not math.isfinite(seconds):
+        return "?"
+    seconds = max(0.0, float(seconds))
+    if seconds < 0.00995:
+        return f"{1e3 * seconds:.2g} ms"
+    if seconds < 0.9995:
+        return f"{round(1e3 * seconds)} ms"
+    if seconds < 9.95:
+        return f"{seconds:.2g} s"
+    units = ((86400, "d"), (3600, "h"), (60, "min"), (1, "s"))
+    for (big, name), (small, small_name) in zip(units, units[1:]):
+        n = round(seconds / small)  # in the smaller unit, rounded
+        if n * small >= big:
+            a, b = divmod(n, big // small)
+            return f"{a} {name}" + (f" {b} {small_name}" if b else "")
+    return f"{round(seconds)} s"
+
+
+def _rate_text(cases: int, seconds: float) -> str:
+    """The rate of ``cases`` computed in ``seconds``: ``"41.3 cases/s"``, or the time a case below 1 case/s."""
+    if cases <= 0 or not seconds > 0:
+        return "no rate"
+    rate = cases / seconds
+    return f"{rate:.1f} cases/s" if rate >= 1.0 else f"{duration_text(seconds / cases)} a case"
+
+
+#: a sweep whose first estimate (:class:`_Progress`) is longer than this [s] says so in one warning: a day
+LONG_SWEEP = 86400.0
+
+
+@dataclass(frozen=True)
+class SweepTally:
+    """What one :func:`run_sweep` computed, for its report.
+
+    Attributes
+    ----------
+    cases : int
+        Cases of the sweep [-].
+    before : int
+        Cases finished before this run, read from the checkpoint of an interrupted one (``--resume``) [-].
+    computed : int
+        Cases computed by this run [-].
+    seconds : float
+        Wall time of computing them [s] (the file's assembly and statistics not included).
+    """
+
+    cases: int
+    before: int
+    computed: int
+    seconds: float
+
+    def text(self) -> str:
+        """One clause: ``"3000 cases computed in 73.20 s (41.0 cases/s)"``, after a resume ``"1000 cases computed
+        in this run in 24.10 s (41.5 cases/s); 2000 done before the interruption (the checkpoint's)"``."""
+        if not self.computed:
+            return f"none computed in this run: all {counted(self.cases, 'case')} done before (the checkpoint's)"
+        done = (f"{counted(self.computed, 'case')} computed{' in this run' if self.before else ''} in "
+                f"{self.seconds:.2f} s ({_rate_text(self.computed, self.seconds)})")
+        if self.before:
+            done += f"; {self.before} done before the interruption (the checkpoint's)"
+        return done
+
+
+class _Progress:
+    """The progress of a running sweep: the time left, a one-line bar on a terminal (silent otherwise), and one
+    warning when the sweep will take longer than :data:`LONG_SWEEP`.
+
+    The time left is estimated from the cases timed in warm workers (:meth:`timed`: the tasks a worker process
+    ran after its first), ``cases left x mean time a case / workers``, once they cover :data:`PILOT_CHUNK` cases.
+    Before that there is no estimate ("ETA ?"): what a case costs depends on the study (modes, method, segments,
+    panels), from a millisecond to minutes, and a worker's first task also pays its start-up (imports, compiled
+    kernels, casadi functions, the nominal flutter point that seeds continuation): 0.9 to 1.4 s for 8 three-mode
+    Goland cases against 6.5 to 11.5 ms a case later (two runs, ``--workers 1`` on the shared 2-core machine), an
+    estimate 12 to 18 times too long. A task also has a fixed cost of about 10 ms, so the one-case task that
+    follows (sized from the first) gives 2 to 3 times too long, the first 8 warm cases 1.4 to 1.7 times. The
+    first estimate therefore exists a fraction of a second after a worker's first task is back (in a pool the
+    warm tasks are :data:`PILOT_CHUNK` cases already), and that is where a long sweep is told of."""
+
+    def __init__(self, total, done, stream, enabled, sizer):
         import time
 
-        self.total, self.done, self.stream, self.enabled = total, done, stream, enabled
+        self.total, self.done, self.stream, self.enabled, self.sizer = total, done, stream, enabled, sizer
         self.t0, self.start_done, self._time = time.perf_counter(), done, time.perf_counter
+        self.warm_cases, self.warm_seconds = 0, 0.0  # cases timed in warm workers, and their time [s]
+        self.told = False  # whether the first estimate has been looked at
+
+    def timed(self, cases: int, seconds: float, warm: bool) -> None:
+        """A task of ``cases`` cases took ``seconds`` [s] in its worker; ``warm``: not the worker's first."""
+        if warm and cases > 0:
+            self.warm_cases += cases
+            self.warm_seconds += seconds
+
+    def left(self) -> float:
+        """The estimated time left [s]; NaN before the warm tasks cover :data:`PILOT_CHUNK` cases."""
+        if self.warm_cases < min(PILOT_CHUNK, self.total - self.start_done):
+            return math.nan
+        return (self.total - self.done) * (self.warm_seconds / self.warm_cases) / max(1, self.sizer.workers)
 
     def update(self, k):
         self.done += k
+        left = self.left()
+        if not self.told and math.isfinite(left):
+            self.told = True
+            if left > LONG_SWEEP:
+                self._warn_long(left)
         if not self.enabled:
             return
         dt = max(self._time() - self.t0, 1e-9)
-        rate = (self.done - self.start_done) / dt
-        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
         width = 30
         fill = int(width * self.done / max(self.total, 1))
-        eta_s = f"{eta:5.0f} s" if math.isfinite(eta) else "    ? s"
-        self.stream.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} cases, "
-                          f"{rate:7.1f} cases/s, ETA {eta_s}")
+        self.stream.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {self.done}/{counted(self.total, 'case')}, "
+                          f"{_rate_text(self.done - self.start_done, dt)}, ETA {duration_text(left)}   ")
         self.stream.flush()
+
+    def _warn_long(self, left: float) -> None:
+        import logging
+
+        workers = max(1, self.sizer.workers)
+        if self.enabled:
+            self.stream.write("\n")  # off the bar's line
+        logging.getLogger("aeromodal").warning(
+            "this sweep will take about %s: %s left at %s a case on %s (timed after each worker's first task); "
+            "fewer cases ([sweep] samples, a coarser grid) or more workers (--workers, or a Dask cluster with "
+            "--scheduler) make it shorter, and Ctrl-C keeps the finished cases for --resume",
+            duration_text(left), counted(self.total - self.done, "case"),
+            duration_text(self.warm_seconds / self.warm_cases), counted(workers, "worker"))
 
     def close(self):
         if self.enabled:
@@ -1214,13 +1384,17 @@ class _ChunkSizer:
 class _Tasks:
     """The tasks of a sweep, made one at a time as the executor asks for them (so that only the chunks in flight
     are in memory): the cases of ``ranges`` (``[(start, stop), ...]``, the ones without a finished chunk) cut into
-    chunks by ``sizer``; ``make(start, stop)`` is the task of the cases ``start .. stop - 1``."""
+    chunks by ``sizer``; ``make(start, stop)`` is the task of the cases ``start .. stop - 1``. Each task's time
+    goes to ``sizer`` and to ``progress`` (a :class:`_Progress`, optional)."""
 
-    def __init__(self, ranges, sizer: _ChunkSizer, make):
-        self.ranges, self.sizer, self.make = list(ranges), sizer, make
+    def __init__(self, ranges, sizer: _ChunkSizer, make, progress=None):
+        self.ranges, self.sizer, self.make, self.progress = list(ranges), sizer, make, progress
 
-    def observe(self, cases: int, seconds: float) -> None:
+    def observe(self, cases: int, seconds: float, warm: bool = False) -> None:
+        """A task of ``cases`` cases took ``seconds`` [s]; ``warm``: its worker had run a task before."""
         self.sizer.observe(cases, seconds)
+        if self.progress is not None:
+            self.progress.timed(cases, seconds, warm)
 
     def __iter__(self):
         unassigned = sum(b - a for a, b in self.ranges)
@@ -1232,13 +1406,22 @@ class _Tasks:
                 unassigned -= n
 
 
+#: tasks this process has run (:func:`_timed_chunk_task`): the first one also pays the process's start-up
+_TASKS_RUN = 0
+
+
 def _timed_chunk_task(*task):
-    """:func:`_chunk_task` and the time it took [s] (for :class:`_ChunkSizer`)."""
+    """``(seconds, warm, result)``: :func:`_chunk_task`'s result, the time it took [s] (for :class:`_ChunkSizer`
+    and :class:`_Progress`) and whether this process had run a task before (its first pays the start-up)."""
     import time
 
+    global _TASKS_RUN
+    warm = _TASKS_RUN > 0
     t0 = time.perf_counter()
     result = _chunk_task(*task)
-    return time.perf_counter() - t0, result
+    seconds = time.perf_counter() - t0
+    _TASKS_RUN += 1
+    return seconds, warm, result
 
 
 def _gaps(done, cases: int) -> list:
@@ -1255,7 +1438,7 @@ def _gaps(done, cases: int) -> list:
 
 def run_sweep(study, output, workers: int | None = None, scheduler: str | None = None, dask_local: bool = False,
               resume: bool = False, force: bool = False, chunk: int | None = None, progress=None, load: bool = True,
-              verify: float | None = None, on_verify=None, _stop_after=None):
+              verify: float | None = None, on_verify=None, on_done=None, _stop_after=None):
     """Run every case of ``study``'s sweep; write ``output`` (HDF5) in case order; return the final arrays.
 
     Parameters
@@ -1290,6 +1473,9 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
         (:func:`verify_sweep`'s check, on the checkpoint) and store the report in the file (``/verify``).
     on_verify : callable, optional
         Called with the :class:`VerifyReport` before the file is written (the CLI prints it).
+    on_done : callable, optional
+        Called with a :class:`SweepTally` (the cases computed by this run, those finished before it, and the
+        time) when every case is done, before the file is written (the CLI reports it).
 
     Returns
     -------
@@ -1305,6 +1491,7 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
     """
     import os
     import sys
+    import time
 
     from ._io import check_target
     from .results import input_digest
@@ -1327,6 +1514,8 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
               "cases": spec.cases, "parameters": list(spec.names), "kind": spec.kind}
     if resume and out.is_file() and part.exists():
         if _finished_before(out, part, header):  # killed after writing the result, before removing the checkpoint
+            if on_done is not None:
+                on_done(SweepTally(spec.cases, spec.cases, 0, 0.0))
             return _returned(spec, out, load)
     check_target(out, force, inputs=[study.path, *study.included])
     if os.path.lexists(part) and not resume:
@@ -1350,11 +1539,12 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
 
     opts = chain_options(study)  # the study's [flutter] options, read where aeromodal flutter reads them
     modes, method, vmin, vmax = opts["modes"], opts["method"], opts["speed_min"], opts["speed_max"]
-    bar = _Progress(spec.cases, count, sys.stderr,
-                    sys.stderr.isatty() if progress is None else progress)
     executor = "dask" if scheduler or dask_local else "local" if workers > 1 else "process"
-    tasks = _Tasks(_gaps(done, spec.cases), _ChunkSizer(chunk, workers, executor),
-                   lambda a, b: (base, spec.names, spec.rows(a, b), modes, method, vmin, vmax, a))
+    sizer = _ChunkSizer(chunk, workers, executor)
+    before = count
+    bar = _Progress(spec.cases, count, sys.stderr, sys.stderr.isatty() if progress is None else progress, sizer)
+    tasks = _Tasks(_gaps(done, spec.cases), sizer,
+                   lambda a, b: (base, spec.names, spec.rows(a, b), modes, method, vmin, vmax, a), bar)
 
     def record(start, records, reasons):
         ck.record(start, records, reasons)
@@ -1364,8 +1554,8 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
 
     def stopped(why, status=2):
         bar.close()
-        return SweepInterrupted(f"sweep {why} after {count} of {spec.cases} cases; the checkpoint {part.name} keeps "
-                                "them: run again with --resume", status)
+        return SweepInterrupted(f"sweep {why} after {count} of {counted(spec.cases, 'case')}; the checkpoint "
+                                f"{part.name} keeps them: run again with --resume", status)
 
     lost = _lost_worker_errors(scheduler or dask_local)
     try:
@@ -1381,6 +1571,8 @@ def run_sweep(study, output, workers: int | None = None, scheduler: str | None =
             ck.remove()
         raise
     bar.close()
+    if on_done is not None:
+        on_done(SweepTally(spec.cases, before, count - before, time.perf_counter() - bar.t0))
     report = None
     if verify is not None:
         report = _verify_chunks(study, spec, ck.chunks(spec.cases), verify)
@@ -1443,20 +1635,32 @@ def _lost_worker_errors(dask: bool) -> tuple:
 def _interrupts_once():
     """While the sweep runs (main thread only): the first Ctrl-C or SIGTERM raises KeyboardInterrupt
     (:class:`_Terminated` for SIGTERM); later ones are ignored, so that a user pressing Ctrl-C again and again
-    cannot break the bounded shutdown that keeps the checkpoint and stops the workers."""
+    cannot break the bounded shutdown that keeps the checkpoint and stops the workers.
+
+    A SIGTERM is passed on as a SIGINT (``signal.raise_signal``), whose handler raises :class:`_Terminated`: a
+    case computed in this process (``--workers 1``) may be inside a CasADi call, which clears an exception raised
+    there (the sweep went on, or stopped with CasADi's RuntimeError, exit 70), and
+    :class:`aero._casadi.DeferredInterrupts` holds a SIGINT back until the call returns."""
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    fired = []
+    first, raised = [], []  # the first signal; whether the interrupt has been raised
 
     def handler(signum, frame):
-        if fired:
+        if raised:
             return
-        fired.append(signum)
-        raise _Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+        if not first:
+            first.append(signum)
+            if signum == signal.SIGTERM:
+                signal.raise_signal(signal.SIGINT)  # raised by the SIGINT handler, which CasADi's calls defer
+                return
+        elif signum != signal.SIGINT:  # a second SIGTERM while the first one's SIGINT is held back
+            return
+        raised.append(signum)
+        raise _Terminated() if first[0] == signal.SIGTERM else KeyboardInterrupt()
 
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -1580,8 +1784,8 @@ def _execute(tasks, record, workers, scheduler, dask_local, stop_after):
 
     def handle(timed):
         nonlocal count
-        seconds, result = timed
-        tasks.observe(len(result[2]), seconds)
+        seconds, warm, result = timed
+        tasks.observe(len(result[2]), seconds, warm)
         record(*result)
         count += 1
         if stop_after is not None and count >= stop_after:
@@ -1822,89 +2026,105 @@ def _assemble(f, study, spec, chunks) -> None:
 
     One chunk is taken at a time and its cases go out in blocks of :data:`WRITE_BLOCK` (the swept values of a
     block generated by :meth:`SweepSpec.rows`): what is held does not grow with the cases, and the bytes do not
-    depend on the chunk sizes. The layout is docs/sweeps.md's ("The file")."""
-    import h5py
-
+    depend on the chunk sizes. Every group and dataset is closed when the function ends
+    (:class:`pipelines.store.Opened`), so the bytes do not depend on Python's garbage collector either. The layout
+    is docs/sweeps.md's ("The file")."""
     from .results import input_digest, provenance
-    from .store import new_group, put
+    from .store import Opened, new_group, put
 
     cases = spec.cases
     f.attrs.update(format=FORMAT, format_version=FORMAT_VERSION, kind=spec.kind, cases=cases,
                    seed=-1 if spec.seed is None else spec.seed, parameters=",".join(spec.names),
                    status_codes=_STATUS_CODES)
-    g = new_group(f, "input")
-    put(g, "study", study.text, "-", "the study file, verbatim")
-    put(g, "includes", [Path(p).read_text(encoding="utf-8") for p in study.included] or [""], "-",
-        "included files, verbatim, in order")
-    g.attrs["input_digest"] = input_digest(study)
-    g.attrs["study_file"] = study.path.name
-    g.attrs["included_files"] = ",".join(Path(p).name for p in study.included)
-    p = new_group(f, "provenance")
-    for k, v in provenance().items():
-        p.attrs[k] = v
-    params = [_column(f, name, cases, "<f8", UNITS[name], f"swept {name}, one entry per case")
-              for name in spec.names]
-    columns = {}
-    for name in CASE_DTYPE.names:
-        if name == "status":
-            columns[name] = _column(f, name, cases, "<i8", "-", _STATUS_CODES)
-        elif name == "path":
-            columns[name] = _column(f, name, cases, CASE_DTYPE[name], "-", f"path per case ({PATH_CODES})")
-        else:
-            columns[name] = _column(f, name, cases, CASE_DTYPE[name], CASE_COLUMNS.get(name, "-"),
-                                    f"{name.replace('_', ' ')} per case (NaN: none)")
-    codes = _column(f, "reason_code", cases, "<i4", "-", "per case, its row of reason_table (0: none, a flutter point)")
-    table = f.create_dataset("reason_table", shape=(1,), maxshape=(None,), chunks=(1024,),
-                             dtype=h5py.string_dtype("utf-8"), track_times=False)
-    table.attrs["units"] = "-"
-    table.attrs["description"] = "why a case did not flutter or failed; row 0 '-': none"
-    table[0] = "-"
-    memo, rows, new = {"-": 0}, 1, []  # new: reasons of the block not yet in reason_table
-    block = np.zeros(WRITE_BLOCK, dtype=CASE_DTYPE)
-    block_codes = np.zeros(WRITE_BLOCK, dtype="<i4")
-    fill, at = 0, 0  # cases in the block, first case of the block
+    with Opened() as opened:
+        g = opened(new_group(f, "input"))
+        put(g, "study", study.text, "-", "the study file, verbatim")
+        put(g, "includes", [Path(p).read_text(encoding="utf-8") for p in study.included] or [""], "-",
+            "included files, verbatim, in order")
+        g.attrs["input_digest"] = input_digest(study)
+        g.attrs["study_file"] = study.path.name
+        g.attrs["included_files"] = ",".join(Path(p).name for p in study.included)
+        p = opened(new_group(f, "provenance"))
+        for k, v in provenance().items():
+            p.attrs[k] = v
+    with Opened() as opened:
+        _CaseWriter(f, spec, opened).write(chunks)
 
-    def code_of(text):
-        nonlocal rows
-        code = memo.get(text or "-")
+
+class _CaseWriter:
+    """The per-case datasets of a sweep file (:func:`_assemble`), filled a block of :data:`WRITE_BLOCK` cases at
+    a time; ``opened`` (:class:`pipelines.store.Opened`) closes them."""
+
+    def __init__(self, f, spec, opened):
+        import h5py
+
+        self.spec = spec
+        cases = spec.cases
+        self.params = [opened(_column(f, name, cases, "<f8", UNITS[name], f"swept {name}, one entry per case"))
+                       for name in spec.names]
+        self.columns = {}
+        for name in CASE_DTYPE.names:
+            if name == "status":
+                ds = _column(f, name, cases, "<i8", "-", _STATUS_CODES)
+            elif name == "path":
+                ds = _column(f, name, cases, CASE_DTYPE[name], "-", f"path per case ({PATH_CODES})")
+            else:
+                ds = _column(f, name, cases, CASE_DTYPE[name], CASE_COLUMNS.get(name, "-"),
+                             f"{name.replace('_', ' ')} per case (NaN: none)")
+            self.columns[name] = opened(ds)
+        self.codes = opened(_column(f, "reason_code", cases, "<i4", "-",
+                                    "per case, its row of reason_table (0: none, a flutter point)"))
+        self.table = opened(f.create_dataset("reason_table", shape=(1,), maxshape=(None,), chunks=(1024,),
+                                             dtype=h5py.string_dtype("utf-8"), track_times=False))
+        self.table.attrs["units"] = "-"
+        self.table.attrs["description"] = "why a case did not flutter or failed; row 0 '-': none"
+        self.table[0] = "-"
+        self.memo, self.rows, self.new = {"-": 0}, 1, []  # new: reasons of the block not yet in reason_table
+        self.block = np.zeros(WRITE_BLOCK, dtype=CASE_DTYPE)
+        self.block_codes = np.zeros(WRITE_BLOCK, dtype="<i4")
+        self.fill, self.at = 0, 0  # cases in the block, first case of the block
+
+    def code_of(self, text) -> int:
+        code = self.memo.get(text or "-")
         if code is None:
-            code, rows = rows, rows + 1
-            new.append(text)
-            if len(memo) < REASON_MEMO:
-                memo[text] = code
+            code, self.rows = self.rows, self.rows + 1
+            self.new.append(text)
+            if len(self.memo) < REASON_MEMO:
+                self.memo[text] = code
         return code
 
-    def flush():
-        nonlocal fill, at
-        values = spec.rows(at, at + fill)
-        for j, ds in enumerate(params):
+    def flush(self) -> None:
+        at, fill = self.at, self.fill
+        values = self.spec.rows(at, at + fill)
+        for j, ds in enumerate(self.params):
             ds[at : at + fill] = values[:, j]
-        for name, ds in columns.items():
-            ds[at : at + fill] = block[name][:fill]
-        codes[at : at + fill] = block_codes[:fill]
-        if new:
-            table.resize((rows,))
-            table[rows - len(new) : rows] = new
-            new.clear()
-        at, fill = at + fill, 0
+        for name, ds in self.columns.items():
+            ds[at : at + fill] = self.block[name][:fill]
+        self.codes[at : at + fill] = self.block_codes[:fill]
+        if self.new:
+            self.table.resize((self.rows,))
+            self.table[self.rows - len(self.new) : self.rows] = self.new
+            self.new.clear()
+        self.at, self.fill = at + fill, 0
 
-    for start, records, reasons in chunks:
-        n = len(records)
-        if start != at + fill or len(reasons) != n:
-            raise RuntimeError(f"sweep chunks out of order: case {start} after {at + fill}")  # a bug
-        i = 0
-        while i < n:  # the reasons coded block by block: what a flush writes depends only on the cases before
-            k = min(WRITE_BLOCK - fill, n - i)
-            block[fill : fill + k] = records[i : i + k]
-            block_codes[fill : fill + k] = [code_of(r) for r in reasons[i : i + k]]
-            fill, i = fill + k, i + k
-            if fill == WRITE_BLOCK:
-                flush()
-        del records, reasons  # hold no chunk while the next one is read
-    if fill:
-        flush()
-    if at != cases:
-        raise RuntimeError(f"sweep chunks cover {at} of {cases} cases")  # a bug
+    def write(self, chunks) -> None:
+        for start, records, reasons in chunks:
+            n = len(records)
+            if start != self.at + self.fill or len(reasons) != n:
+                raise RuntimeError(f"sweep chunks out of order: case {start} after {self.at + self.fill}")  # a bug
+            i = 0
+            while i < n:  # the reasons coded block by block: what a flush writes depends only on the cases before
+                k = min(WRITE_BLOCK - self.fill, n - i)
+                self.block[self.fill : self.fill + k] = records[i : i + k]
+                self.block_codes[self.fill : self.fill + k] = [self.code_of(r) for r in reasons[i : i + k]]
+                self.fill, i = self.fill + k, i + k
+                if self.fill == WRITE_BLOCK:
+                    self.flush()
+            del records, reasons  # hold no chunk while the next one is read
+        if self.fill:
+            self.flush()
+        if self.at != self.spec.cases:
+            raise RuntimeError(f"sweep chunks cover {self.at} of {self.spec.cases} cases")  # a bug
 
 
 #: the statistics' default confidence level [-] (``[sweep] confidence``)
@@ -1923,19 +2143,19 @@ def _put_attrs(group, values: dict) -> None:
             np.float64(v)
 
 
-def _result_group(parent, name: str, values=None, why: str | None = None, **extra):
-    """A group of ``/statistics``: ``available = 1`` and ``values``' attributes, or ``available = 0`` and
-    ``reason`` (one line: why the statistic could not be computed)."""
-    from .store import new_group
+def _result_group(parent, name: str, values=None, why: str | None = None, **extra) -> None:
+    """A group of ``/statistics``, written and closed: ``available = 1`` and ``values``' attributes, or
+    ``available = 0`` and ``reason`` (one line: why the statistic could not be computed)."""
+    from .store import Opened, new_group
 
-    g = new_group(parent, name)
-    g.attrs["available"] = np.int64(why is None)
-    if why is not None:
-        g.attrs["reason"] = one_line(why)
-    else:
-        _put_attrs(g, values)
-    _put_attrs(g, extra)
-    return g
+    with Opened() as opened:
+        g = opened(new_group(parent, name))
+        g.attrs["available"] = np.int64(why is None)
+        if why is not None:
+            g.attrs["reason"] = one_line(why)
+        else:
+            _put_attrs(g, values)
+        _put_attrs(g, extra)
 
 
 def _counts(ds, cases: int, size: int) -> np.ndarray:
@@ -1964,7 +2184,7 @@ def _speed_max(study, f, status, sample: int):
     vdiv = f["divergence_speed"][:sample]
     unknown = int(np.count_nonzero(none & ~np.isfinite(vdiv)))
     if unknown:
-        return None, (f"{unknown} case{'s' * (unknown > 1)} without flutter up to a default speed_max and without "
+        return None, (f"{counted(unknown, 'case')} without flutter up to a default speed_max and without "
                       f"divergence (speed_max = {SPEED_MAX_FACTOR:g} max(omega_n) b, not in the file): whether their "
                       "flutter speed lies below limit_speed is unknown; give [flutter] speed_max >= limit_speed")
     return SPEED_MAX_FACTOR * vdiv, None
@@ -1981,7 +2201,7 @@ def _speed_min(study, status):
         return float(low), None
     unstable = int(np.count_nonzero(status == STATUS["unstable below speed_min"]))
     if unstable and (study.tables.get("aerodynamics") or {}).get("model") == "dlm":
-        return None, (f"{unstable} case{'s' * (unstable > 1)} unstable below the doublet lattice's default speed_min "
+        return None, (f"{counted(unstable, 'case')} unstable below the doublet lattice's default speed_min "
                       "(aero.dlm.resolved_speed, not in the file): whether their flutter speed lies below "
                       "limit_speed is unknown; give [flutter] speed_min <= limit_speed")
     return None, None
@@ -1993,18 +2213,25 @@ def _write_statistics(f, study, spec) -> None:
     :mod:`pipelines.statistics` of V_f and omega_f, P(V_f < limit_speed), the Sobol' indices (sobol) and FOSM at
     the nominal point. Reads one column at a time (a float64 column: 8 MB per 10^6 cases), so what is held does
     not grow beyond a column; a statistic that cannot be computed has ``available = 0`` and its ``reason``."""
+    from .store import Opened, new_group
+
+    with Opened() as opened:
+        _statistics(opened(new_group(f, "statistics")), f, study, spec)
+
+
+def _statistics(g, f, study, spec) -> None:
+    """The content of the ``/statistics`` group ``g`` of the sweep file ``f`` (:func:`_write_statistics`)."""
     from aero.errors import AeroError
     from modal import ModalError
 
     from . import statistics as st
     from .run import chain_options
-    from .store import new_group, put
+    from .store import put
 
     sw = study.tables.get("sweep") or {}
     confidence = float(sw.get("confidence", CONFIDENCE))
     limit = sw.get("limit_speed")
     cases = spec.cases
-    g = new_group(f, "statistics")
     put(g, "status_counts", _counts(f["status"], cases, len(STATUSES)), "-", f"cases per status ({_STATUS_CODES})")
     put(g, "path_counts", _counts(f["path"], cases, len(CONTINUATION_PATHS)), "-", f"cases per path ({PATH_CODES})")
     if spec.kind == "grid":  # a grid is not a sample of a distribution: counts only
@@ -2042,18 +2269,20 @@ def _write_statistics(f, study, spec) -> None:
             _result_group(g, "exceedance", None if why else p.as_dict(), why)
         del v
     if spec.kind == "sobol":
+        constant = [n for n, std in st.input_stds(spec.tables).items() if std == 0]  # their indices: undefined
         counts = _counts(f["status"], cases, len(STATUSES))
         every = int(cases - counts[STATUS["flutter"]])
         for column in ("flutter_speed", "flutter_frequency"):
             if every:
-                why = (f"{every} of {cases} cases of the design have no flutter point ("
+                why = (f"{every} of {counted(cases, 'case')} of the design {'has' if every == 1 else 'have'} no "
+                       "flutter point ("
                        + ", ".join(f"{int(n)} {name}" for name, n in zip(STATUSES, counts) if n and name != "flutter")
                        + "): Sobol' indices need the output of every case; narrow the distributions or widen the "
                        "speed range")
                 _result_group(g, f"sobol_{column}", why=why)
                 continue
             r = st.sobol_indices(f[column][()], len(spec.names), spec.base_samples, names=spec.names,
-                                 confidence=confidence, seed=seed)
+                                 confidence=confidence, seed=seed, constant=constant)
             _result_group(g, f"sobol_{column}", r.as_dict())
     opts = chain_options(study)
     # FOSM is linearised at the inputs' means (the study's own values elsewhere), not at the study's values of the
@@ -2091,10 +2320,16 @@ def _write_verify(f, report) -> None:
     """``/verify``: :meth:`VerifyReport.attributes` and a ``disagreements`` table, one row per disagreeing case
     (``case``, ``path``, the sweep's, the full path's and the dense arbiter's status, V_f [m/s] and omega_f
     [rad/s], and the case's swept values [SI units])."""
-    from .store import new_group
+    from .store import Opened, new_group
 
-    g = new_group(f, "verify")
-    _put_attrs(g, report.attributes())
+    with Opened() as opened:
+        g = opened(new_group(f, "verify"))
+        _put_attrs(g, report.attributes())
+        _disagreements(g, report)
+
+
+def _disagreements(g, report) -> None:
+    """The ``disagreements`` table of the ``/verify`` group ``g`` (:func:`_write_verify`)."""
     names = list(report.disagreements[0]["values"]) if report.disagreements else []
     dtype = np.dtype([("case", "<i8"), ("path", "<i8")]
                      + [(f"{side}_{c}", "<i8" if c == "status" else "<f8") for side in _VERIFY_SIDES
