@@ -21,6 +21,8 @@ import time
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
+from modal.progress import progress
+
 from .errors import FlutterError, FlutterInputError
 from .solvers import DEFAULT_METHOD
 
@@ -171,19 +173,69 @@ def analyse(structure, section, modes: int = DEFAULT_MODES, method: str = DEFAUL
         :func:`aero.continuation.continue_flutter_many`, the same numbers as the stages here), used instead of
         computing them again; the rest of the chain (the full path after a rejection, sensitivities) runs here.
     """
-    from .divergence import divergence_speed
-    from .flutter import METHODS, FlutterModel, flutter
+    from .flutter import METHODS
 
     if method not in METHODS:
         raise FlutterInputError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
     aerodynamics, mach = check_aerodynamics(aerodynamics, mach, panels)
+    plan = _stages(basis is None, continued is not None, aerodynamics, method, curves, seed is not None,
+                   sensitivities)
+    count = validate_modes(modes if basis is None else basis.n)
+    model_words = "strip theory" if aerodynamics == "strip" else f"doublet lattice, M = {mach:g}"
+    with progress(f"flutter analysis of {count} modes, {model_words}", total=len(plan)) as stage:
+        return _analyse(structure, section, count, method, speed_min, speed_max, curves, sensitivities, basis,
+                        sections, aerodynamics, mach, panels, seed, continued, _Stages(stage, plan))
+
+
+class _Stages:
+    """The steps of :func:`analyse`'s :mod:`modal.progress` stage: :meth:`next` says which stage starts."""
+
+    def __init__(self, stage, plan):
+        self.stage, self.plan = stage, plan
+
+    def next(self, name: str) -> None:
+        """The stage ``name`` of the plan starts (the ones before it are done)."""
+        self.stage.step(self.plan.index(name), _STAGE_WORDS[name])
+
+    def finish(self) -> None:
+        """Every stage is done (sensitivities are skipped without a flutter point)."""
+        self.stage.step(len(self.plan), "")
+
+
+#: the words of each stage of :func:`analyse` on a status line
+_STAGE_WORDS = {"modes": "exact modes", "strip": "strip-theory matrices", "dlm": "doublet-lattice table",
+                "divergence": "divergence", "pk curves": f"p-k sweep of {CURVE_POINTS} speeds",
+                "direct": "direct flutter point (Newton)", "pk": "p-k sweep", "k": "k-method sweep",
+                "casadi": "k-method seed and direct flutter point (Newton)",
+                "seeded": "flutter point from the seed", "sensitivities": "sensitivities"}
+
+
+def _stages(modes, continued, aerodynamics, method, curves, seeded, sensitivities) -> list:
+    """The names of the stages :func:`analyse` runs for these options, in order (:data:`_STAGE_WORDS`)."""
+    plan = ["modes"] if modes else []
+    if not continued:
+        plan += [aerodynamics, "divergence"]
+    if seeded:
+        plan.append("seeded")
+    elif method == "casadi" and curves:
+        plan += ["pk curves", "direct"]
+    else:
+        plan.append(method)
+    return plan + (["sensitivities"] if sensitivities else [])
+
+
+def _analyse(structure, section, modes, method, speed_min, speed_max, curves, sensitivities, basis, sections,
+             aerodynamics, mach, panels, seed, continued, stages) -> Analysis:
+    """:func:`analyse` inside its progress stage, ``stages`` its steps."""
+    from .divergence import divergence_speed
+    from .flutter import FlutterModel, flutter
+
     times = {}
     if basis is None:
+        stages.next("modes")
         t0 = time.perf_counter()
-        basis = structure.modes(validate_modes(modes))
+        basis = structure.modes(modes)
         times["modes"] = time.perf_counter() - t0
-    else:
-        validate_modes(basis.n)
     t0 = time.perf_counter()
     continuation = continued_result = None
     if continued is not None:
@@ -194,10 +246,13 @@ def analyse(structure, section, modes: int = DEFAULT_MODES, method: str = DEFAUL
     elif aerodynamics == "dlm":
         from .dlm import dlm_analysis_model
 
+        stages.next("dlm")
         model, speed_min = dlm_analysis_model(basis, section, sections, panels, mach, speed_min, speed_max)
     else:
+        stages.next("strip")
         model = FlutterModel.from_basis(basis, section, sections)
     if continued is None:
+        stages.next("divergence")
         div = divergence_speed(model.aero, basis)
     vdiv = float(div.speed) if div.diverges else None
     sweep = None
@@ -207,6 +262,7 @@ def analyse(structure, section, modes: int = DEFAULT_MODES, method: str = DEFAUL
     if seed is not None:
         from .continuation import continue_flutter
 
+        stages.next("seeded")
         if continued is None:
             result, continuation = continue_flutter(model, seed, speed_min, speed_max, vdiv)
         else:
@@ -215,15 +271,18 @@ def analyse(structure, section, modes: int = DEFAULT_MODES, method: str = DEFAUL
             result = flutter(model, method="casadi", speed_min=speed_min, speed_max=speed_max, divergence_speed=vdiv)
     elif method == "casadi" and curves:
         # the p-k sweep draws the V-g diagram and seeds the direct point
+        stages.next("pk curves")
         try:
             sweep = flutter(model, method="pk", speed_min=speed_min, speed_max=speed_max, points=CURVE_POINTS,
                             divergence_speed=vdiv)
         except FlutterError as exc:  # a p-k iteration that does not converge: the k-method draws and seeds instead
             log.warning("p-k curves unavailable (%s); V-g diagram and seed from the k-method", exc)
             sweep = flutter(model, method="k", speed_min=speed_min, speed_max=speed_max, divergence_speed=vdiv)
+        stages.next("direct")
         result = flutter(model, method="casadi", speed_min=speed_min, speed_max=speed_max, divergence_speed=vdiv,
                          seed=sweep)
     else:
+        stages.next(method)
         result = flutter(model, method=method, speed_min=speed_min, speed_max=speed_max, divergence_speed=vdiv)
         if curves and method == "k":
             sweep = result
@@ -232,10 +291,12 @@ def analyse(structure, section, modes: int = DEFAULT_MODES, method: str = DEFAUL
     if sensitivities and result.flutters:
         from .sensitivity import sensitivities as flutter_sensitivities
 
+        stages.next("sensitivities")
         t0 = time.perf_counter()
         sens = flutter_sensitivities(basis, section, result, sections,
                                      aero=model.aero if aerodynamics == "dlm" else None)
         times["sensitivities"] = time.perf_counter() - t0
+    stages.finish()
     return Analysis(basis, model, div, result, sweep, sens, MappingProxyType(times), aerodynamics, mach,
                     continuation)
 

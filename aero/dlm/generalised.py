@@ -54,10 +54,12 @@ import scipy.interpolate
 import scipy.linalg
 
 from ..errors import AeroInputError, FlutterInputError
-from .aic import check_mach, half_wing_aic
+from modal.progress import progress
+
+from .aic import cache_info, check_mach, half_wing_aic
+from .grid import PanelGrid, panel_grid
 
 log = logging.getLogger(__name__)
-from .grid import PanelGrid, panel_grid
 
 __all__ = ["GeneralisedDLM", "generalised_dlm", "reduced_frequency_grid", "dlm_flutter_model", "dlm_divergence",
            "dlm_analysis_model", "resolved_speed", "default_table", "DEFAULT_K_COUNT", "K_MAX_FACTOR",
@@ -236,17 +238,34 @@ def _modes_at_boxes(basis, grid):
     return box_values(*basis.evaluate(grid.boxes["y"]), grid)
 
 
-def project(grid, mach, ks, b_ref, scale, Phi, Da, Dz):
+def project(grid, mach, ks, b_ref, scale, Phi, Da, Dz, task: str | None = None):
     """``scale Phi_f^T diag(A) Q_half(k / b_ref, M) (D_alpha - i (k / b_ref) D_z)`` at each k of ``ks`` [-]
     (module docstring): ``(len(ks), r, c)`` for ``Phi`` (boxes, r) and ``Da``, ``Dz`` (boxes, c); ``b_ref`` [m],
     ``scale`` [kg/m] the factor ``rho b_ref^2 / 2``. Bilinear in the mode values; the AIC matrices come from the
-    cache."""
+    cache.
+
+    A :mod:`modal.progress` stage, one step per reduced frequency, saying how many AIC matrices were built and
+    how many came from the cache; ``task`` is its text (default ``"AIC matrices of C x S panels at M = m"``).
+    """
     PhiA = (Phi * grid.boxes["area"][:, None]).T  # (r, boxes)
     out = np.empty((len(ks), PhiA.shape[0], Da.shape[1]), dtype=complex)
-    for i, k in enumerate(ks):
-        kr = float(k) / b_ref
-        out[i] = scale * (PhiA @ (half_wing_aic(grid, mach, kr) @ (Da - 1j * kr * Dz)))
+    if task is None:
+        task = f"AIC matrices of {grid.chordwise} x {grid.spanwise} panels at M = {float(mach):g}"
+    before = cache_info()
+    with progress(task, total=len(ks)) as stage:
+        for i, k in enumerate(ks):
+            kr = float(k) / b_ref
+            out[i] = scale * (PhiA @ (half_wing_aic(grid, mach, kr) @ (Da - 1j * kr * Dz)))
+            stage.step(i + 1, _sources(before))
     return out
+
+
+def _sources(before) -> str:
+    """Where the AIC matrices since ``before`` (a :func:`aero.dlm.aic.cache_info`) came from, in words."""
+    now = cache_info()
+    built = now.get("built", 0) - before.get("built", 0)
+    cached = sum(now.get(k, 0) - before.get(k, 0) for k in ("reused", "loaded"))
+    return f"{built} built, {cached} from the cache"
 
 
 def table_spline(ks, table):
