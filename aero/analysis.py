@@ -182,7 +182,7 @@ def analyse(structure, section, modes: int = DEFAULT_MODES, method: str = DEFAUL
                    sensitivities)
     count = validate_modes(modes if basis is None else basis.n)
     model_words = "strip theory" if aerodynamics == "strip" else f"doublet lattice, M = {mach:g}"
-    with progress(f"flutter analysis of {count} modes, {model_words}", total=len(plan)) as stage:
+    with progress(f"flutter ({count} modes, {model_words})", total=len(plan)) as stage:
         return _analyse(structure, section, count, method, speed_min, speed_max, curves, sensitivities, basis,
                         sections, aerodynamics, mach, panels, seed, continued, _Stages(stage, plan))
 
@@ -203,11 +203,11 @@ class _Stages:
 
 
 #: the words of each stage of :func:`analyse` on a status line
-_STAGE_WORDS = {"modes": "exact modes", "strip": "strip-theory matrices", "dlm": "doublet-lattice table",
+_STAGE_WORDS = {"modes": "exact modes", "strip": "aerodynamic matrices", "dlm": "aerodynamic table",
                 "divergence": "divergence", "pk curves": f"p-k sweep of {CURVE_POINTS} speeds",
-                "direct": "direct flutter point (Newton)", "pk": "p-k sweep", "k": "k-method sweep",
-                "casadi": "k-method seed and direct flutter point (Newton)",
-                "seeded": "flutter point from the seed", "sensitivities": "sensitivities"}
+                "direct": "direct point (Newton)", "pk": "p-k sweep", "k": "k-method sweep",
+                "casadi": "k-method seed, direct point (Newton)", "seeded": "continued from the seed",
+                "sensitivities": "sensitivities"}
 
 
 def _stages(modes, continued, aerodynamics, method, curves, seeded, sensitivities) -> list:
