@@ -599,15 +599,28 @@ class _OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
+def _verbosity_options(default) -> argparse.ArgumentParser:
+    """A parent parser of the exclusive options -v and -q, each with ``default`` when not given."""
+    common = _OneLineParser(add_help=False)
+    verbosity = common.add_mutually_exclusive_group()
+    verbosity.add_argument("-v", "--verbose", action="store_true", default=default,
+                           help="log the stages, each with a start and an end line (count and time)")
+    verbosity.add_argument("-q", "--quiet", action="store_true", default=default,
+                           help="log errors only, no status line")
+    return common
+
+
 def _parser() -> argparse.ArgumentParser:
     from aero.solvers import METHODS  # numpy-free: --help stays fast
 
-    common = _OneLineParser(add_help=False)
-    verbosity = common.add_mutually_exclusive_group()
-    verbosity.add_argument("-v", "--verbose", action="store_true", help="log the stages")
-    verbosity.add_argument("-q", "--quiet", action="store_true", help="log errors only")
-    p = _OneLineParser(prog="aeromodal", description="Exact cantilever modes, strip-theory flutter, studies.",
-                                parents=[common])
+    # -v / -q before the command or after it: the commands' copies default to "not given" (SUPPRESS), so that
+    # they never overwrite what was given before the command (argparse shares a parent's option objects between
+    # the parsers it is given to, hence two parents); both given is refused by _verbosity
+    common = _verbosity_options(default=argparse.SUPPRESS)
+    p = _OneLineParser(prog="aeromodal", parents=[_verbosity_options(default=False)],
+                       description="Exact cantilever modes, flutter by Theodorsen strip theory or the doublet "
+                                   "lattice, studies and sweeps. On a terminal a long stage shows a status line "
+                                   "on stderr; -v and -q go before or after the command.")
     p.add_argument("--version", action=_VersionAction, help="print the installed version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     m = sub.add_parser("modes", parents=[common], help="natural frequencies and modes of a study's structure")
@@ -618,7 +631,9 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--plot-determinant", metavar="FILE",
                    help="write Delta against omega with the roots marked (Banerjee Fig. 2)")
     m.set_defaults(func=_modes)
-    f = sub.add_parser("flutter", parents=[common], help="flutter speed and frequency of a study (Theodorsen strip theory)")
+    f = sub.add_parser("flutter", parents=[common],
+                       help="flutter speed and frequency of a study (Theodorsen strip theory or the doublet "
+                            "lattice, as its [aerodynamics] model says)")
     f.add_argument("study", help="study file (TOML)")
     f.add_argument("--method", choices=METHODS, help="solver (default: the study's, else casadi)")
     f.add_argument("--sensitivities", action="store_true", help="dV_f/dp and domega_f/dp for every parameter")
@@ -793,6 +808,13 @@ def _interrupted(argv, message: str, status: int) -> int:
     return status
 
 
+def _verbosity(parser, args) -> None:
+    """Refuse -v and -q given together, one before the command and one after it (together at one place argparse
+    refuses them already): a usage error, as there."""
+    if args.verbose and args.quiet:
+        parser.error("-v/--verbose and -q/--quiet contradict each other: give one (before or after the command)")
+
+
 def main(argv=None) -> int:
     """Entry point of the ``aeromodal`` console script; returns the exit status.
 
@@ -802,19 +824,24 @@ def main(argv=None) -> int:
     import signal
     import threading
 
+    from .status import configure
+
     previous = None
     verbose = False
+    handler = None
     try:
         if threading.current_thread() is threading.main_thread():
             previous = signal.signal(signal.SIGTERM, _raise_terminated)
         parser = _parser()
         try:
             args = parser.parse_args(argv)
+            _verbosity(parser, args)
         except SystemExit as exc:  # usage errors (status 2) and --help (status 0), as a status, not an exception
             return int(exc.code or 0)
         verbose = args.verbose
-        level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
-        logging.basicConfig(level=level, format="aeromodal: %(levelname)s: %(message)s", force=True)
+        # the log on stderr, and the status line of a long stage when stderr is a terminal (not under -q); the
+        # benchmarks repeat their stages inside what they time: no stages there
+        handler = configure(1 if args.verbose else -1 if args.quiet else 0, stages=args.command != "bench")
         problem = _check_limits(args)
         if problem:
             print(f"aeromodal: error: {problem}", file=sys.stderr)
@@ -848,6 +875,8 @@ def main(argv=None) -> int:
               f"(this is a bug; run with -v for the traceback)", file=sys.stderr)
         return EXIT_SOFTWARE
     finally:
+        if handler is not None:
+            handler.stop()  # no status line outlives the command
         if previous is not None and signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN:
             signal.signal(signal.SIGTERM, previous)
 
