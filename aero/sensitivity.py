@@ -27,6 +27,11 @@ structural parameters act only through the exact modes at the box points, and th
 parameters are the structural ones and ``density``, and a segment length (which moves the tip, hence the grid)
 has no derivative there (NaN).
 
+Progress (:mod:`modal.progress`): :func:`sensitivities` is a stage of three steps (the linearised chain, the
+derivatives of the modes, the parameter Jacobian and the solve), the columns of the parameter Jacobian and a new
+CasADi Jacobian are stages of their own; on a 500-segment wing the columns and the derivatives of the modes
+take most of the time.
+
 Ctrl-C: CasADi loses a ``KeyboardInterrupt`` raised inside its native calls, so they run under
 :class:`aero._casadi.DeferredInterrupts`, which delivers a pending interrupt after each call.
 """
@@ -40,6 +45,7 @@ import casadi as ca
 import numpy as np
 
 from modal.derivatives import ModalDerivatives
+from modal.progress import progress
 
 from ._casadi import DeferredInterrupts as _Interrupts
 from .errors import AeroInputError
@@ -51,6 +57,8 @@ from .strip import _segment_sections, span_integrals
 __all__ = ["PARAMETERS", "Sensitivities", "FlutterSystem", "DLMFlutterSystem", "sensitivities", "parameter_names"]
 
 log = logging.getLogger(__name__)
+#: the words of the column loop's progress stage
+_COLUMNS = "sensitivities: columns of the parameter Jacobian"
 
 STRUCTURAL = ("EI", "GJ", "m", "I_alpha", "x_alpha", "L")
 AERODYNAMIC = ("semi_chord", "elastic_axis", "density")
@@ -113,11 +121,14 @@ def _jacobians(n: int, ref: int, m: int, model: str = "strip"):
     key = (model, n, ref, m)
     if key not in _JACOBIANS:
         residual, layout = _RESIDUALS[model]
-        x = ca.SX.sym("x", 2 * n + 2)
-        P = ca.SX.sym("P", layout(n, m)["size"])
-        F = residual(x, P, n, ref, m)
-        _JACOBIANS[key] = ca.Function(f"{model}_flutter_jacobians", [x, P],
-                                      [F, ca.jacobian(F, x), ca.jacobian(F, P)])
+        what = "segments" if model == "strip" else "knots"
+        with progress(f"sensitivities: CasADi Jacobians of the flutter equation ({n} modes, {m} {what})",
+                      lines=False):
+            x = ca.SX.sym("x", 2 * n + 2)
+            P = ca.SX.sym("P", layout(n, m)["size"])
+            F = residual(x, P, n, ref, m)
+            _JACOBIANS[key] = ca.Function(f"{model}_flutter_jacobians", [x, P],
+                                          [F, ca.jacobian(F, x), ca.jacobian(F, P)])
     return _JACOBIANS[key]
 
 
@@ -202,9 +213,11 @@ class FlutterSystem:
         p_s = md.theta0.size
         lay = parameter_layout(self.n, self.S)
         out = np.zeros((lay["size"], self.theta0.size))
-        for j in range(p_s):
-            h, *rest = md.perturbed(j)
-            out[:, j] = np.imag(self._pack(*rest)) / h
+        with progress(_COLUMNS, total=p_s, lines=False) as stage:
+            for j in range(p_s):
+                h, *rest = md.perturbed(j)
+                out[:, j] = np.imag(self._pack(*rest)) / h
+                stage.step(j + 1)
         col = p_s
         b0, a0 = lay["b"].start, lay["a"].start
         if self.S == 1:
@@ -283,7 +296,8 @@ class DLMFlutterSystem(FlutterSystem):
             self._F = _jacobians(n, ref, aero.ks.size, "dlm")
         _, w, H, Psi = self.modal.perturbed_at(None, aero.grid.boxes["y"])
         self.boxes = box_values(H.real, Psi.real, aero.grid)
-        self.table0 = self._project(self.boxes[0], *self.boxes[1:])
+        self.table0 = self._project(self.boxes[0], *self.boxes[1:], "sensitivities: the table of the modes at the "
+                                    "boxes")
         self.P0 = dlm_parameter_vector(np.eye(n), np.diag(w.real**2), table_spline(aero.ks, self.table0), self.b_ref)
         self.index_speed, self.index_frequency = 0, 1
         residual = self.check()
@@ -293,10 +307,11 @@ class DLMFlutterSystem(FlutterSystem):
                 f"these modes and this table (residual {residual:.1e} > {RESIDUAL_TOL:.0e}): give the model's own "
                 "aero and a point found with it")
 
-    def _project(self, Phi, Da, Dz):
-        """:func:`aero.dlm.generalised.project` on this table's grid, Mach number and reduced frequencies."""
+    def _project(self, Phi, Da, Dz, task=None):
+        """:func:`aero.dlm.generalised.project` on this table's grid, Mach number and reduced frequencies
+        (``task``: the words of its progress stage)."""
         a = self.aero
-        return project(a.grid, a.mach, a.ks, self.b_ref, self.scale, Phi, Da, Dz)
+        return project(a.grid, a.mach, a.ks, self.b_ref, self.scale, Phi, Da, Dz, task)
 
     def _vector(self, dK, dtable):
         """The derivative of P for ``dK`` [1/s^2] and ``dtable`` [-]: knots and ``b_ref`` held fixed."""
@@ -312,21 +327,26 @@ class DLMFlutterSystem(FlutterSystem):
         p_s = md.theta0.size
         out = np.full((self.layout["size"], self.theta0.size), np.nan)
         cols, dws, dPhi, dDa, dDz = [], [], [], [], []
-        for j in range(p_s):
-            if _is_length(md.names[j]):
-                continue
-            h, ws, H, Psi = md.perturbed_at(j, self.aero.grid.boxes["y"])
-            if np.any(np.isnan(ws)):
-                continue
-            d = box_values(H.imag / h, Psi.imag / h, self.aero.grid)
-            cols.append(j)
-            dws.append(ws.imag / h)
-            for acc, v in zip((dPhi, dDa, dDz), d):
-                acc.append(v)
+        with progress(_COLUMNS, total=p_s, lines=False) as stage:
+            for j in range(p_s):
+                stage.step(j)
+                if _is_length(md.names[j]):
+                    continue
+                h, ws, H, Psi = md.perturbed_at(j, self.aero.grid.boxes["y"])
+                if np.any(np.isnan(ws)):
+                    continue
+                d = box_values(H.imag / h, Psi.imag / h, self.aero.grid)
+                cols.append(j)
+                dws.append(ws.imag / h)
+                for acc, v in zip((dPhi, dDa, dDz), d):
+                    acc.append(v)
+            stage.step(p_s)
         if cols:
             Phi, Da, Dz = self.boxes
-            t_left = self._project(np.concatenate(dPhi, axis=1), Da, Dz)  # (K, n p, n)
-            t_right = self._project(Phi, np.concatenate(dDa, axis=1), np.concatenate(dDz, axis=1))  # (K, n, n p)
+            t_left = self._project(np.concatenate(dPhi, axis=1), Da, Dz,
+                                   "sensitivities: mode derivatives on the AIC matrices")  # (K, n p, n)
+            t_right = self._project(Phi, np.concatenate(dDa, axis=1), np.concatenate(dDz, axis=1),
+                                    "sensitivities: mode derivatives on the AIC matrices")  # (K, n, n p)
             w = self.modal.omega0
             for c, (j, dw) in enumerate(zip(cols, dws)):
                 sl = slice(c * n, (c + 1) * n)
@@ -359,10 +379,15 @@ def sensitivities(basis, section, result, sections=None, aero=None) -> Sensitivi
         if not isinstance(aero, GeneralisedDLM):
             raise AeroInputError(f"aero must be the doublet-lattice model's GeneralisedDLM (or None for strip "
                                  f"theory), got {type(aero).__name__}")
-        system = DLMFlutterSystem(basis, aero, result)
-    else:
-        system = FlutterSystem(basis, section, result, sections)
-    D = system.derivatives()
+    with progress(f"sensitivities ({basis.n} modes)", total=3) as stage:
+        stage.step(0, "the linearised chain: modal systems, flutter equation")
+        system = FlutterSystem(basis, section, result, sections) if aero is None else \
+            DLMFlutterSystem(basis, aero, result)
+        stage.step(1, f"derivatives of the modes along {system.modal.theta0.size} parameters (complex step)")
+        system.modal.derivatives()  # what the first column would compute, as a stage of its own
+        stage.step(2, "parameter Jacobian, implicit function theorem")
+        D = system.derivatives()
+        stage.step(3, "")
     names = system.names
     values = dict(zip(names, system.theta0.tolist()))
     dv = dict(zip(names, D[system.index_speed].tolist()))

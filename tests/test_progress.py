@@ -232,6 +232,27 @@ def test_an_analysis_says_which_of_its_stages_runs(caplog):
     assert heard.result.speed == quiet.result.speed  # listening changes no number
 
 
+def test_the_sensitivities_count_their_stages_and_the_columns_of_the_parameter_jacobian(caplog):
+    from aero.analysis import analyse
+    from aero.section import Section
+    from aero.sensitivity import sensitivities
+    from modal import CantileverBeam
+
+    wing = CantileverBeam(EI=9.773e6, GJ=9.876e5, m=35.72, I_alpha=8.643, x_alpha=0.18288, L=6.096)
+    section = Section(semi_chord=0.9144, elastic_axis=-0.34, density=1.225)
+    an = analyse(wing, section, modes=2, method="casadi", curves=False)
+    quiet = sensitivities(an.basis, section, an.result)
+    with caplog.at_level(logging.DEBUG, logger=LOGGER):
+        heard = sensitivities(an.basis, section, an.result)
+    events = [r.status for r in caplog.records if hasattr(r, "status")]
+    outer = [e for e in events if e.text == "sensitivities (2 modes)"]
+    assert [e.done for e in outer if e.event == "step"] == [0, 1, 2, 3] and {e.total for e in outer} == {3}
+    assert "6 parameters" in outer[2].detail and outer[-1].event == "end" and not outer[-1].failed
+    columns = [e for e in events if e.text == "sensitivities: columns of the parameter Jacobian"]
+    assert [e.done for e in columns if e.event == "step"] == [1, 2, 3, 4, 5, 6] and {e.total for e in columns} == {6}
+    assert heard.flutter_speed == quiet.flutter_speed  # listening changes no number
+
+
 @pytest.mark.skipif(not jit.HAVE_NUMBA, reason="numba is not installed: nothing compiles")
 def test_a_compile_is_reported_once_and_another_librarys_is_not(caplog):
     import numba

@@ -245,14 +245,16 @@ def project(grid, mach, ks, b_ref, scale, Phi, Da, Dz, task: str | None = None):
     cache.
 
     A :mod:`modal.progress` stage, one step per reduced frequency, saying how many AIC matrices were built and
-    how many came from the cache; ``task`` is its text (default ``"AIC matrices of C x S panels at M = m"``).
+    how many came from the cache; ``task`` is its text (default ``"AIC matrices of C x S panels at M = m"``, the
+    table's build, with a start and an end line under ``aeromodal -v``; a given ``task`` is a status line only).
     """
     PhiA = (Phi * grid.boxes["area"][:, None]).T  # (r, boxes)
     out = np.empty((len(ks), PhiA.shape[0], Da.shape[1]), dtype=complex)
+    lines = task is None
     if task is None:
         task = f"AIC matrices of {grid.chordwise} x {grid.spanwise} panels at M = {float(mach):g}"
     before = cache_info()
-    with progress(task, total=len(ks)) as stage:
+    with progress(task, total=len(ks), lines=lines) as stage:
         for i, k in enumerate(ks):
             kr = float(k) / b_ref
             out[i] = scale * (PhiA @ (half_wing_aic(grid, mach, kr) @ (Da - 1j * kr * Dz)))
