@@ -27,7 +27,7 @@ import sys
 import threading
 import time
 
-__all__ = ["StatusHandler", "configure", "PROGRESS_LOGGER", "FORMAT"]
+__all__ = ["configure", "is_terminal", "PROGRESS_LOGGER", "FORMAT"]
 
 #: :data:`modal.progress.LOGGER`, named here so that setting the verbosity imports nothing of the library
 PROGRESS_LOGGER = "modal.progress"
