@@ -58,7 +58,7 @@ __all__ = ["PARAMETERS", "Sensitivities", "FlutterSystem", "DLMFlutterSystem", "
 
 log = logging.getLogger(__name__)
 #: the words of the column loop's progress stage
-_COLUMNS = "sensitivities: columns of the parameter Jacobian"
+_COLUMNS = "sensitivities: parameter Jacobian columns"
 
 STRUCTURAL = ("EI", "GJ", "m", "I_alpha", "x_alpha", "L")
 AERODYNAMIC = ("semi_chord", "elastic_axis", "density")
@@ -122,8 +122,7 @@ def _jacobians(n: int, ref: int, m: int, model: str = "strip"):
     if key not in _JACOBIANS:
         residual, layout = _RESIDUALS[model]
         what = "segments" if model == "strip" else "knots"
-        with progress(f"sensitivities: CasADi Jacobians of the flutter equation ({n} modes, {m} {what})",
-                      lines=False):
+        with progress(f"sensitivities: CasADi Jacobians ({n} modes, {m} {what})", lines=False):
             x = ca.SX.sym("x", 2 * n + 2)
             P = ca.SX.sym("P", layout(n, m)["size"])
             F = residual(x, P, n, ref, m)
@@ -380,12 +379,12 @@ def sensitivities(basis, section, result, sections=None, aero=None) -> Sensitivi
             raise AeroInputError(f"aero must be the doublet-lattice model's GeneralisedDLM (or None for strip "
                                  f"theory), got {type(aero).__name__}")
     with progress(f"sensitivities ({basis.n} modes)", total=3) as stage:
-        stage.step(0, "the linearised chain: modal systems, flutter equation")
+        stage.step(0, "modal systems, flutter equation")
         system = FlutterSystem(basis, section, result, sections) if aero is None else \
             DLMFlutterSystem(basis, aero, result)
-        stage.step(1, f"derivatives of the modes along {system.modal.theta0.size} parameters (complex step)")
+        stage.step(1, f"mode derivatives, {system.modal.theta0.size} parameters")
         system.modal.derivatives()  # what the first column would compute, as a stage of its own
-        stage.step(2, "parameter Jacobian, implicit function theorem")
+        stage.step(2, "parameter Jacobian, solve")
         D = system.derivatives()
         stage.step(3, "")
     names = system.names

@@ -125,9 +125,9 @@ class StatusHandler(logging.Handler):
         if shown is None:
             return ""
         status, age = shown
-        text = f"{status.text if status.event == 'start' else status.line()}, {age:.0f} s"
-        width = max(_columns(self.stream) - 1, 10)  # never wrap: \r returns to the start of one line only
-        return text if len(text) <= width else text[:width - 3] + "..."
+        words, clock = status.text if status.event == "start" else status.line(), f", {age:.0f} s"
+        width = max(_columns(self.stream) - 1 - len(clock), 10)  # never wrap: \r goes back on one line only
+        return (words if len(words) <= width else words[:width - 3] + "...") + clock
 
     def _draw(self, force: bool = False) -> None:
         now = time.monotonic()

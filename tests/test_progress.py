@@ -160,7 +160,9 @@ def test_a_long_status_is_cut_to_the_terminal_width(monkeypatch):
     status.configure(0, term)
     with progress("x" * 100, total=1) as p:
         p.step()
-    assert max(len(line) for line in term.getvalue().split("\r")) <= 29
+    drawn = [line for line in term.getvalue().split("\r") if line.strip()]
+    assert drawn and max(len(line) for line in drawn) <= 29
+    assert all(re.search(r"\.\.\., \d+ s$", line) for line in drawn)  # the words are cut, not the time
 
 
 def test_status_words():
@@ -248,7 +250,7 @@ def test_the_sensitivities_count_their_stages_and_the_columns_of_the_parameter_j
     outer = [e for e in events if e.text == "sensitivities (2 modes)"]
     assert [e.done for e in outer if e.event == "step"] == [0, 1, 2, 3] and {e.total for e in outer} == {3}
     assert "6 parameters" in outer[2].detail and outer[-1].event == "end" and not outer[-1].failed
-    columns = [e for e in events if e.text == "sensitivities: columns of the parameter Jacobian"]
+    columns = [e for e in events if e.text == "sensitivities: parameter Jacobian columns"]
     assert [e.done for e in columns if e.event == "step"] == [1, 2, 3, 4, 5, 6] and {e.total for e in columns} == {6}
     assert heard.flutter_speed == quiet.flutter_speed  # listening changes no number
 
