@@ -8,8 +8,8 @@ A kernel compiles at its first call for a type signature, unless numba's on-disk
 environment the first ``modes`` spends about half a minute compiling. Each compile of a kernel made by
 :func:`njit` that really happens (numba's ``numba:compile`` event fires on a cache miss only) is reported
 through :mod:`modal.progress`: a status-line stage ``"compiling kernels once (cached for later runs):
-<kernel>"`` and, when it ends, one INFO record with its time. A kernel loaded from the cache reports nothing,
-and costs nothing more.
+<kernel>"`` (``roots._roots_array``: the module within this package) and, when it ends, one INFO record with
+its time. A kernel loaded from the cache reports nothing, and costs nothing more.
 """
 
 from __future__ import annotations
@@ -95,7 +95,8 @@ def _report_compiles() -> bool:
                 kernel = event.data["dispatcher"]
                 if kernel not in _KERNELS:  # another library's numba function
                     return
-                self.name = f"{kernel.py_func.__module__}.{kernel.py_func.__qualname__}"
+                module = kernel.py_func.__module__.removeprefix(__package__ + ".")  # short: a status line
+                self.name = f"{module}.{kernel.py_func.__qualname__}"
                 self.stage = progress(f"{COMPILING}: {self.name}", lines=False).__enter__()
             except Exception:  # noqa: BLE001 - a report must never break a compile
                 self.stage = None
