@@ -393,31 +393,44 @@ def _check_value(fname: str, table: str, key: str, spec: Key, value, where: str 
         return _check_tables(fname, table, key, value)
     elif spec.kind == "subtable":
         return _check_subtable(fname, table, key, value)
-    if spec.rule == "positive" and not value > 0:
-        raise StudyError(f"{where}: must be > 0{unit}")
-    if spec.rule == "nonnegative" and not value >= 0:
-        raise StudyError(f"{where}: must be >= 0{unit}")
-    if spec.rule == "fraction" and not 0.0 < value < 1.0:
-        raise StudyError(f"{where}: must satisfy 0 < {key} < 1{unit} (e.g. 0.95)")
-    if spec.rule == "subsonic" and not 0.0 <= value < 1.0:
-        raise StudyError(f"{where}: must satisfy 0 <= {key} < 1{unit} (the doublet-lattice method is subsonic)")
-    if spec.maximum is not None:
-        top, why = spec.maximum()
-        if value > top:
-            raise StudyError(f"{where}: must be from 1 to {top}{unit} ({why})")
-    limit = limits_of(spec)
-    if limit is not None:
-        (lo, hi), why = limit
-        if not lo <= value <= hi:
-            raise StudyError(f"{where}: outside the plausible range {lo:g} to {hi:g}{unit} ({why})")
-    if spec.rule == "open_unit" and not -1.0 < value < 1.0:
-        raise StudyError(f"{where}: must satisfy -1 < {key} < 1{unit} (the elastic axis must lie within the chord)")
+    problem = rule_problem(key, spec, value)
+    if problem is not None:
+        raise StudyError(f"{where}: {problem}")
     if spec.choices:
         vals = value if isinstance(value, list) else [value]
         for v in vals:
             if v not in spec.choices:
                 raise StudyError(f"{where}: must be one of {', '.join(map(repr, spec.choices))}")
     return value
+
+
+def rule_problem(key: str, spec: Key, value) -> str | None:
+    """Why the number ``value`` of ``key`` breaks the rule, the maximum or the plausibility limits of ``spec`` (one
+    phrase, e.g. ``"must be > 0 [N m^2]"``), or None. The one check of a number, for a study's values and for
+    every value a sweep gives a key (:func:`pipelines.sweep`'s grid values and cases)."""
+    unit = f" [{spec.unit}]" if spec.unit != "-" else ""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return None  # a word (y = "tip") or not a number: the kinds are checked by _check_value
+    if spec.rule == "positive" and not value > 0:
+        return f"must be > 0{unit}"
+    if spec.rule == "nonnegative" and not value >= 0:
+        return f"must be >= 0{unit}"
+    if spec.rule == "fraction" and not 0.0 < value < 1.0:
+        return f"must satisfy 0 < {key} < 1{unit} (e.g. 0.95)"
+    if spec.rule == "subsonic" and not 0.0 <= value < 1.0:
+        return f"must satisfy 0 <= {key} < 1{unit} (the doublet-lattice method is subsonic)"
+    if spec.maximum is not None:
+        top, why = spec.maximum()
+        if value > top:
+            return f"must be from 1 to {top}{unit} ({why})"
+    limit = limits_of(spec)
+    if limit is not None:
+        (lo, hi), why = limit
+        if not lo <= value <= hi:
+            return f"outside the plausible range {lo:g} to {hi:g}{unit} ({why})"
+    if spec.rule == "open_unit" and not -1.0 < value < 1.0:
+        return f"must satisfy -1 < {key} < 1{unit} (the elastic axis must lie within the chord)"
+    return None
 
 
 def _is_word(spec: Key, value: str) -> bool:

@@ -55,7 +55,8 @@ from aero.continuation import PATHS as CONTINUATION_PATHS
 from aero.flutter import STATUSES as FLUTTER_STATUSES
 
 from .errors import OutputError, PipelineError, StudyError, one_line
-from .study import SCHEMA, SWEEPABLE, TABLE_ARRAYS, attached_masses, limits_of, sweep_parameter, sweep_parameters
+from .study import (SCHEMA, SWEEPABLE, TABLE_ARRAYS, attached_masses, limits_of, rule_problem, sweep_parameter,
+                    sweep_parameters)
 
 __all__ = ["SweepSpec", "sweep_spec", "CASE_COLUMNS", "CASE_DTYPE", "STATUSES", "STATUS", "evaluate_cases",
            "run_sweep", "load_sweep", "SweepResults", "SweepInterrupted", "MAX_CASES", "max_workers", "PATH_CODES",
@@ -206,16 +207,10 @@ def _number(fname, name, key, v):
 
 
 def _outside(name, v) -> str | None:
-    """Why the value ``v`` of the parameter ``name`` lies outside its plausibility limits, or None."""
-    limit = limits_of(_spec(name))
-    if limit is None:
-        return None
-    (lo, hi), why = limit
-    if not lo <= v <= hi:
-        return f"{name} = {float(v)!r}: outside the plausible range {lo:g} to {hi:g} [{UNITS[name]}] ({why})"
-    if _spec(name).rule == "subsonic" and not v < 1.0:  # mach: 0 <= M < 1, the upper limit excluded
-        return f"{name} = {float(v)!r}: must satisfy 0 <= {name} < 1 (the doublet-lattice method is subsonic)"
-    return None
+    """Why the value ``v`` of the parameter ``name`` breaks its key's rule or plausibility limits
+    (:func:`pipelines.study.rule_problem`, the check of the study's own values), or None."""
+    problem = rule_problem(name, _spec(name), float(v))
+    return None if problem is None else f"{name} = {float(v)!r}: {problem}"
 
 
 def _plausible(fname, name, key, v):

@@ -210,7 +210,9 @@ def test_sampled_values_outside_the_limits_are_failed_cases_with_the_reason(tmp_
     outside = (gj < 1e-3) | (gj > 1e12)
     assert (records["status"][outside] == 3).all()
     for r, v in zip(np.array(reasons)[outside], gj[outside]):
-        assert r.startswith(f"StudyError: GJ = {float(v)!r}: outside the plausible range 0.001 to 1e+12"), r
+        # a draw that underflowed to 0 breaks the key's rule (GJ > 0) before its limits
+        why = "must be > 0 [N m^2]" if v <= 0.0 else "outside the plausible range 0.001 to 1e+12"
+        assert r.startswith(f"StudyError: GJ = {float(v)!r}: {why}"), r
     rows, why = evaluate_cases(dict(s.tables["structure"], **s.tables["aerodynamics"]), ("L",), np.array([[1e5]]),
                                modes=3)
     assert rows["status"][0] == 3 and "L = 100000.0: outside the plausible range" in why[0]

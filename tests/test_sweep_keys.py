@@ -93,3 +93,22 @@ def test_every_key_of_a_study_is_either_swept_or_refused_with_a_reason():
     assert not unaccounted
     assert not set(SWEEPABLE) & set(NOT_SWEEPABLE)
     assert {"y", "mass", "x"} <= swept_elsewhere
+
+
+def test_a_grid_value_that_breaks_its_keys_rule_is_refused_before_any_case(tmp_path):
+    """elastic_axis has no plausibility limits, only its rule -1 < a < 1 (the elastic axis within the chord): a
+    grid value on or past the chord's edge is one line naming it, as the study's own value would be."""
+    from pipelines.cli import main
+
+    p = tmp_path / "ea.toml"
+    p.write_text('include = "goland_1945.toml"\n[flutter]\nmodes = 2\n[sweep]\nkind = "grid"\n[sweep.parameters]\n'
+                 'elastic_axis = { values = [-0.34, 1.0] }\n', encoding="utf-8")
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = main(["sweep", str(p), "-o", str(tmp_path / "o.h5")])
+    assert rc == 2 and len(err.getvalue().splitlines()) == 1, err.getvalue()
+    assert "elastic_axis = 1.0: must satisfy -1 < elastic_axis < 1" in err.getvalue()
+    assert not (tmp_path / "o.h5").exists() and not (tmp_path / "o.h5.part").exists()
