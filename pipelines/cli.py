@@ -592,12 +592,15 @@ def _sweep(args) -> int:
     tally = []  # what this run computed (after --resume: not the cases finished before)
     spec, _, _ = run_sweep(study, args.output, workers=args.workers, scheduler=args.scheduler,
                            dask_local=args.dask_local, resume=args.resume, force=args.force, load=False,
-                           verify=args.verify, on_verify=reports.append, on_done=tally.append)
+                           verify=args.verify, on_verify=reports.append, on_done=tally.append,
+                           progress=False if args.quiet else None)  # the bar: on a terminal, unless -q
     dt = time.perf_counter() - t0
     # what is printed comes from the file's statistics: no per-case array is held here
     head, _, rest = sweep_summary(args.output).partition("\n")
     print(f"{study.name}: {spec.kind} sweep of {counted(spec.cases, 'case')} over {', '.join(spec.names)} in "
           f"{dt:.2f} s: {tally[0].text()}")
+    # what is analysed: the nominal structure (each case changes the swept keys of it)
+    print(f"structure: {structure_summary(study.structure.segments, study.structure.masses)}")
     print(rest)
     disagree = 0
     if args.verify is not None:

@@ -106,3 +106,21 @@ def test_one_certified_frequency_is_singular(tmp_path):
     rc, out, err = cli("modes", study, "-n", "1")
     assert rc == 0, err
     assert "= 1 natural frequency below" in out and "1 natural frequencies" not in out
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("quiet", [True, False])
+def test_sweep_progress_bar_on_a_terminal_unless_quiet(tmp_path, quiet):
+    """The sweep's progress bar is drawn on a terminal and, like every other status line, not under -q."""
+    study = tmp_path / "grid.toml"
+    study.write_text(GRID, encoding="utf-8")
+    err = _Terminal()
+    with contextlib.redirect_stdout(io.StringIO()) as out, contextlib.redirect_stderr(err):
+        rc = main(["sweep", str(study), "-o", str(tmp_path / "g.h5"), "--workers", "1"] + ["-q"] * quiet)
+    assert rc == 0, err.getvalue()
+    assert ("cases/s" in err.getvalue()) is not quiet, err.getvalue()
+    assert out.getvalue().splitlines()[1] == "structure: 1 segment (L = 6.096 m), no masses"

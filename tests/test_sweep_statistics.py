@@ -210,7 +210,8 @@ def test_sweep_prints_the_files_statistics_and_show_prints_the_same_block(tmp_pa
     assert main(["show", str(out)]) == 0
     shown = capsys.readouterr().out.splitlines()
     g = load_statistics(out)
-    block = [line for line in printed[1:] if not line.startswith(("results:", "verify:"))]
+    assert printed[1].startswith("structure: ")  # what is analysed, after the sweep's first line
+    block = [line for line in printed[2:] if not line.startswith(("results:", "verify:"))]
     assert block == shown[1:len(block) + 1]  # show: a header line, then the same block
     text = "\n".join(shown)
     s = g["flutter_speed"]
