@@ -344,6 +344,55 @@ def test_invalid_sweep_specifications(tmp_path, table, fragment):
     assert not out.exists() and list(tmp_path.glob("*.part")) == []
 
 
+@pytest.mark.parametrize("table, fragment", [
+    ('[sweep]\nkind = "random"\nsamples = 8\n[sweep.parameters]\n'
+     'GJ = { distribution = "lognormal", median = 9.876e5, sigma = 1000.0 }\n', "need sigma <= 4.6 for this median"),
+    ('[sweep]\nkind = "random"\nsamples = 8\n[sweep.parameters]\n'
+     'GJ = { distribution = "normal", mean = 9.876e5, std = 5.0e11 }\n', "GJ.std = 500000000000.0: mean -+ 3 std"),
+    ('[sweep]\nkind = "grid"\n[sweep.parameters]\nmach = { values = [0.1, 0.2] }\n',
+     "sweeping mach needs [aerodynamics] model = 'dlm'"),
+    ('[sweep]\nkind = "grid"\n[sweep.parameters]\nmodes = { values = [2, 3] }\n', "'modes' is not swept"),
+    ('[sweep]\nkind = "grid"\n[sweep.parameters]\n"aerodynamics.mach" = { values = [0.1] }\n',
+     "name the key alone, 'mach'"),
+    ('[sweep]\nkind = "grid"\n[sweep.parameters]\nelastic_axis = { values = [-1.0] }\n',
+     "elastic_axis = -1.0: must satisfy -1 < elastic_axis < 1"),
+], ids=["lognormal_sigma_1000", "normal_std_beyond_limits", "mach_with_strip_theory", "count_key", "table_name",
+        "elastic_axis_on_the_leading_edge"])
+def test_sweep_values_that_cannot_be_analysed_are_refused_before_any_case(tmp_path, table, fragment):
+    p = tmp_path / "sw.toml"
+    p.write_text(FLUTTER2 + table, encoding="utf-8")
+    out = tmp_path / "sw.h5"
+    rc, so, se = cli("sweep", p, "-o", out, "--workers", "1")
+    one_line_error(rc, se, "sw.toml", fragment)
+    assert so == "" and not out.exists() and list(tmp_path.glob("*.part")) == []
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ('include = "goland_1945.toml"\n[[structure.masses]]\ny = "tipp"\nmass = 1.0\n',
+     "[[structure.masses]] #1: y = 'tipp': expected a number [m] or 'tip' or 'segments.N.end'"),
+    ('include = "goland_1945.toml"\n[[structure.masses]]\ny = "segments.2.end"\nmass = 1.0\n',
+     "[[structure.masses]] #1: y = 'segments.2.end': there is no [[structure.segments]] #2"),
+    ('include = "goland_1945.toml"\n[aerodynamics]\nmodel = "dlm"\n'
+     + "".join("[[structure.segments]]\nEI = 9.773e6\nGJ = 9.876e5\nm = 35.72\nI_alpha = 8.643\n"
+               "x_alpha = 0.18288\nL = 0.012192\n" for _ in range(300)),
+     "[aerodynamics.panels]"),
+], ids=["mass_station_word", "mass_station_of_no_segment", "dlm_more_segments_than_strips"])
+def test_hostile_stations_and_panels(tmp_path, no_work, text, fragment):
+    study = tmp_path / "bad.toml"
+    study.write_text(text, encoding="utf-8")
+    for command in ("modes", "flutter"):
+        rc, so, se = cli(command, study)
+        one_line_error(rc, se, "bad.toml", fragment)
+
+
+def test_verbose_and_quiet_together_are_a_usage_error(modes_study, no_work):
+    for argv in (["-v", "modes", modes_study, "-q"], ["modes", modes_study, "-v", "-q"], ["-q", "-v", "modes",
+                                                                                        modes_study]):
+        rc, so, se = cli(*argv)
+        line = one_line_error(rc, se, "-v/--verbose", "-q/--quiet", prefix="aeromodal")
+        assert "contradict" in line or "not allowed with" in line, line
+
+
 # ----------------------------------------------------------------------------------------- result files
 def _damage(src, dst, kind):
     if kind == "empty":
