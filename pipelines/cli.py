@@ -928,11 +928,13 @@ def main(argv=None) -> int:
     import signal
     import threading
 
-    from .status import configure
+    import contextlib
+
+    from .status import command_log
 
     previous = None
     verbose = False
-    handler = None
+    log_context = contextlib.ExitStack()
     try:
         if threading.current_thread() is threading.main_thread():
             previous = signal.signal(signal.SIGTERM, _raise_terminated)
@@ -945,7 +947,8 @@ def main(argv=None) -> int:
         verbose = args.verbose
         # the log on stderr, and the status line of a long stage when stderr is a terminal (not under -q); the
         # benchmarks repeat their stages inside what they time: no stages there
-        handler = configure(1 if args.verbose else -1 if args.quiet else 0, stages=args.command != "bench")
+        log_context.enter_context(command_log(1 if args.verbose else -1 if args.quiet else 0,
+                                              stages=args.command != "bench"))
         problem = _check_limits(args)
         if problem:
             print(f"aeromodal: error: {problem}", file=sys.stderr)
@@ -979,8 +982,7 @@ def main(argv=None) -> int:
               f"(this is a bug; run with -v for the traceback)", file=sys.stderr)
         return EXIT_SOFTWARE
     finally:
-        if handler is not None:
-            handler.stop()  # no status line outlives the command
+        log_context.close()  # the status line cleared, the caller's logging as it was
         if previous is not None and signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN:
             signal.signal(signal.SIGTERM, previous)
 

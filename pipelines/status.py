@@ -21,13 +21,14 @@ The handler only shows what the library reports; it changes no setting of any co
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import sys
 import threading
 import time
 
-__all__ = ["configure", "is_terminal", "PROGRESS_LOGGER", "FORMAT"]
+__all__ = ["configure", "command_log", "is_terminal", "PROGRESS_LOGGER", "FORMAT"]
 
 #: :data:`modal.progress.LOGGER`, named here so that setting the verbosity imports nothing of the library
 PROGRESS_LOGGER = "modal.progress"
@@ -217,9 +218,9 @@ def configure(verbosity: int, stream=None, stages: bool = True) -> StatusHandler
         Show the stages at all (False: neither a status line nor their lines under ``-v``; the benchmarks,
         which repeat their stages inside what they time).
 
-    The root logger gets this handler alone (the previous ones are closed, as ``logging.basicConfig(force=True)``
-    does) and the level of the verbosity; the progress logger is opened down to its steps only for a status
-    line, so that otherwise no step record is made at all.
+    The root logger gets this handler alone (the previous ones are detached, not closed: :func:`command_log`
+    puts them back) and the level of the verbosity; the progress logger is opened down to its steps only for a
+    status line, so that otherwise no step record is made at all.
     """
     stream = sys.stderr if stream is None else stream
     live = stages and verbosity >= 0 and is_terminal(stream)
@@ -227,9 +228,39 @@ def configure(verbosity: int, stream=None, stages: bool = True) -> StatusHandler
     root = logging.getLogger()
     for old in root.handlers[:]:
         root.removeHandler(old)
-        old.close()
     root.addHandler(handler)
     root.setLevel(logging.INFO if verbosity > 0 else logging.ERROR if verbosity < 0 else logging.WARNING)
     level = logging.DEBUG if live else logging.NOTSET if stages else logging.WARNING
     logging.getLogger(PROGRESS_LOGGER).setLevel(level)
     return handler
+
+
+@contextlib.contextmanager
+def command_log(verbosity: int, stream=None, stages: bool = True):
+    """The log of one command (:func:`configure`) for the duration of a ``with`` block, which yields the handler;
+    at its end the status line is cleared and the logging set-up of before (the root logger's handlers and level,
+    the progress logger's level) is back, so that a program calling ``pipelines.cli.main([...])`` keeps its own
+    logging and no handler outlives the command with a stream that may be gone.
+
+    Parameters
+    ----------
+    verbosity : int
+        As for :func:`configure`: -1, 0 or 1 [-].
+    stream : text stream, optional
+        As for :func:`configure`.
+    stages : bool
+        As for :func:`configure`.
+    """
+    root, plog = logging.getLogger(), logging.getLogger(PROGRESS_LOGGER)
+    handlers, level, plevel = root.handlers[:], root.level, plog.level
+    handler = configure(verbosity, stream, stages)
+    try:
+        yield handler
+    finally:
+        handler.stop()  # no status line outlives the command
+        root.removeHandler(handler)
+        handler.close()
+        for h in handlers:
+            root.addHandler(h)
+        root.setLevel(level)
+        plog.setLevel(plevel)

@@ -391,3 +391,27 @@ def test_help_names_both_aerodynamic_models(capsys):
     assert "strip theory or the doublet lattice" in top.replace("\n", " ").replace("  ", " ")
     flutter_line = " ".join(top[top.index("    flutter"):top.index("    run")].split())
     assert "doublet lattice" in flutter_line and "Theodorsen strip theory" in flutter_line
+
+
+@pytest.mark.parametrize("argv", [["bench", "frequency-equation", "--sizes", "10"], ["-q", "studies"],
+                                  ["-v", "studies"], ["modes", "nowhere.toml"]])
+def test_main_leaves_the_callers_logging_as_it_was(argv):
+    """A program (or a test) that calls ``main([...])`` keeps its own logging: the root logger's handlers and
+    level and the progress logger's level are back after the command (a bench left the progress logger at
+    WARNING, which silenced every later stage in the process, and the command's handler kept a stream that could
+    be closed since)."""
+    import contextlib
+    import io
+
+    from pipelines.cli import main
+
+    root, plog = logging.getLogger(), logging.getLogger(LOGGER)
+    mine = logging.NullHandler()
+    root.addHandler(mine)
+    try:
+        before = (root.handlers[:], root.level, plog.level)
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            main(argv)
+        assert (root.handlers[:], root.level, plog.level) == before
+    finally:
+        root.removeHandler(mine)

@@ -204,4 +204,5 @@ def test_dotted_parameters_have_their_keys_limits(tmp_path):
     assert "[sweep.parameters] masses.1.mass.std = 1000000000.0: mean -+ 3 std" in str(exc.value)
     rec, reasons = evaluate_cases(_base_values(load_study(stepped(tmp_path, masses=MASSES))), ("masses.1.mass",),
                                   np.array([[-2.0e9]]), modes=3)
-    assert rec["status"][0] == STATUS["failed"] and "masses.1.mass" in reasons[0] and "plausible range" in reasons[0]
+    # a negative mass breaks the key's rule (mass >= 0), the same check as the study's own value
+    assert rec["status"][0] == STATUS["failed"] and "masses.1.mass = -2000000000.0: must be >= 0 [kg]" in reasons[0]
