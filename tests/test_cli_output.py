@@ -11,17 +11,11 @@ import pytest
 
 from pipelines.cli import main
 
+from _cli import cli
+
 ROOT = Path(__file__).resolve().parent.parent
 BASE = 'include = "goland_1945.toml"\n[flutter]\nmodes = 2\n'  # data/goland_1945.toml, 2 modes for speed
 GRID = BASE + '[study]\nname = "gj grid"\n[sweep]\nkind = "grid"\n[sweep.parameters]\nGJ = { values = [9.0e5, 1.0e6] }\n'
-
-
-def cli(*argv):
-    """(exit status, stdout, stderr) of ``aeromodal *argv``, in-process."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
 
 
 @pytest.fixture(scope="module")

@@ -4,13 +4,11 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
-
 import pytest
 
-from pipelines.cli import main
 from pipelines.study import MAX_BOXES, MAX_SPANWISE, load_study
+
+from _cli import cli
 
 AERO = '[aerodynamics]\nsemi_chord = 0.9144\nelastic_axis = -0.34\ndensity = 1.225\nmodel = "dlm"\n'
 SEGMENT = "[[structure.segments]]\nL = {L!r}\nEI = 9.773e6\nGJ = 9.876e5\nm = 35.72\nI_alpha = 8.643\nx_alpha = 0.18288\n"
@@ -21,13 +19,6 @@ def wing(tmp_path, segments: int, panels: str = "", name: str = "w.toml"):
     p.write_text(AERO + panels + "[flutter]\nmodes = 2\n" + SEGMENT.format(L=6.096 / segments) * segments,
                  encoding="utf-8")
     return p
-
-
-def cli(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
 
 
 def one_line(rc, out, err) -> str:

@@ -5,8 +5,6 @@ header says what is analysed."""
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import logging
 from pathlib import Path
@@ -14,10 +12,12 @@ from pathlib import Path
 import pytest
 
 from modal import PointMass, SegmentedBeam
-from pipelines.cli import main, structure_summary
+from pipelines.cli import structure_summary
 from pipelines.errors import StudyError
 from pipelines.run import flutter_study
 from pipelines.study import DATA_DIR, load_study, sweep_parameter
+
+from _cli import cli
 
 # data/goland_tip_store.toml: the Goland wing (data/goland_1945.toml) with its tip store
 TIP_STORE = dict(y=6.096, mass=21.774912, x=0.310896, I_alpha=8.173549)
@@ -39,13 +39,6 @@ def write(tmp_path, name, text) -> Path:
     p = tmp_path / name
     p.write_text(text, encoding="utf-8")
     return p
-
-
-def cli(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
 
 
 @pytest.fixture

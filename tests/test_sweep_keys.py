@@ -3,27 +3,19 @@ doublet lattice, each case at its own Mach number, and every other key refused i
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 
 import pytest
 
-from pipelines.cli import main
 from pipelines.study import NOT_SWEEPABLE, SCHEMA, SUBTABLES, SWEEPABLE, TABLE_ARRAYS, load_study
 from pipelines.sweep import UNITS, run_sweep
+
+from _cli import cli
 
 # the Goland wing (data/goland_1945.toml) on a coarse doublet lattice, 3 modes: a few seconds an AIC table
 DLM = ('include = "goland_1945.toml"\n[aerodynamics]\nmodel = "dlm"\n[aerodynamics.panels]\nchordwise = 2\n'
        "spanwise = 4\n[flutter]\nmodes = 3\n")
 GRID = '[sweep]\nkind = "grid"\n[sweep.parameters]\n'
-
-
-def cli(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
 
 
 def write(tmp_path, text, name="s.toml"):
@@ -98,17 +90,10 @@ def test_every_key_of_a_study_is_either_swept_or_refused_with_a_reason():
 def test_a_grid_value_that_breaks_its_keys_rule_is_refused_before_any_case(tmp_path):
     """elastic_axis has no plausibility limits, only its rule -1 < a < 1 (the elastic axis within the chord): a
     grid value on or past the chord's edge is one line naming it, as the study's own value would be."""
-    from pipelines.cli import main
-
     p = tmp_path / "ea.toml"
     p.write_text('include = "goland_1945.toml"\n[flutter]\nmodes = 2\n[sweep]\nkind = "grid"\n[sweep.parameters]\n'
                  'elastic_axis = { values = [-0.34, 1.0] }\n', encoding="utf-8")
-    import contextlib
-    import io
-
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        rc = main(["sweep", str(p), "-o", str(tmp_path / "o.h5")])
-    assert rc == 2 and len(err.getvalue().splitlines()) == 1, err.getvalue()
-    assert "elastic_axis = 1.0: must satisfy -1 < elastic_axis < 1" in err.getvalue()
+    rc, _, err = cli("sweep", p, "-o", tmp_path / "o.h5")
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    assert "elastic_axis = 1.0: must satisfy -1 < elastic_axis < 1" in err
     assert not (tmp_path / "o.h5").exists() and not (tmp_path / "o.h5.part").exists()
