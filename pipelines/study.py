@@ -622,8 +622,9 @@ def _station(y, ends, at: str) -> float:
     n = int(y.split(".")[1])
     if n > len(ends):
         which = "one uniform segment" if len(ends) == 1 else f"{len(ends)} segments"
+        words = "'segments.1.end'" if len(ends) == 1 else f"'segments.1.end' .. 'segments.{len(ends)}.end'"
         raise BeamPropertyError(f"{at}: y = {y!r}: there is no [[structure.segments]] #{n}; this wing has {which} "
-                                f"(y = 'segments.1.end' .. 'segments.{len(ends)}.end', or 'tip')")
+                                f"(y = {words}, or 'tip')")
     return ends[n - 1]
 
 
